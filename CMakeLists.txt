@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(vnmpc VERSION 0.1.0 DESCRIPTION "Guaranteed identification and validated NMPC" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VNMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VNMPC_BUILD_TESTS "Build the tests and benchmarks" ON)
+
+# Rigour: interval rounding assumes IEEE binary64 round-to-nearest without contraction into FMA
+# and without fast-math reassociation (model/internal/rounding.h).
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
+if(VNMPC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Dependencies: Debian packages only, nothing is downloaded.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(TBB REQUIRED)
+# OpenCV: Debian's headless -dev packages (core, imgproc, imgcodecs) ship no CMake config file;
+# only libopencv-dev (the whole desktop stack) does. Import the three libraries directly.
+find_path(OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+add_library(vnmpc_opencv INTERFACE)
+foreach(component core imgproc imgcodecs)
+  find_library(OpenCV_${component}_LIBRARY opencv_${component} REQUIRED)
+  target_link_libraries(vnmpc_opencv INTERFACE ${OpenCV_${component}_LIBRARY})
+endforeach()
+target_include_directories(vnmpc_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIR})
+add_library(vnmpc::opencv ALIAS vnmpc_opencv)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+
+add_subdirectory(model)
+add_subdirectory(filters)
+add_subdirectory(identify)
+add_subdirectory(nmpc)
+add_subdirectory(reports)
+
+if(VNMPC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,17 @@
+# Reports (Markdown/CSV/JSON tables, PNG plots) and the vnmpc command-line program.
+add_library(vnmpc_reports STATIC
+  output_files.cpp
+)
+add_library(vnmpc::reports ALIAS vnmpc_reports)
+target_include_directories(vnmpc_reports PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vnmpc_reports PUBLIC vnmpc::model vnmpc::filters vnmpc::identify vnmpc::nmpc
+  nlohmann_json::nlohmann_json)
+
+add_executable(vnmpc
+  cli/main.cpp
+  cli/cli_common.cpp
+  cli/cmd_demo.cpp
+)
+target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"
+  VNMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(vnmpc PRIVATE vnmpc::reports CLI11::CLI11)

@@ -1,0 +1,44 @@
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+include(GoogleTest)
+
+find_library(MPFI_LIBRARY mpfi REQUIRED)
+find_library(MPFR_LIBRARY mpfr REQUIRED)
+find_library(GMP_LIBRARY gmp REQUIRED)
+
+function(vnmpc_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+vnmpc_test(interval_test SOURCES model/interval_test.cpp LIBS vnmpc::model)
+
+# The MPFI oracle test, twice: against the library at -O3 (the normal build) and against a copy
+# of the interval sources compiled at -O0, so correctness cannot depend on optimisation.
+add_library(vnmpc_model_O0 STATIC ${VNMPC_MODEL_SOURCES})
+target_include_directories(vnmpc_model_O0 PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vnmpc_model_O0 PUBLIC Eigen3::Eigen)
+target_compile_options(vnmpc_model_O0 PRIVATE -O0)
+
+foreach(variant O3 O0)
+  if(variant STREQUAL "O3")
+    set(lib vnmpc::model)
+  else()
+    set(lib vnmpc_model_O0)
+  endif()
+  add_executable(interval_oracle_test_${variant} model/interval_oracle_test.cpp)
+  target_link_libraries(interval_oracle_test_${variant} PRIVATE ${lib} ${MPFI_LIBRARY}
+    ${MPFR_LIBRARY} ${GMP_LIBRARY} GTest::gtest GTest::gtest_main)
+  if(variant STREQUAL "O0")
+    target_compile_options(interval_oracle_test_${variant} PRIVATE -O0)
+  endif()
+  add_test(NAME interval_oracle_${variant} COMMAND interval_oracle_test_${variant})
+  set_tests_properties(interval_oracle_${variant} PROPERTIES LABELS oracle)
+endforeach()
+
+add_executable(interval_benchmark benchmarks/interval_benchmark.cpp)
+target_link_libraries(interval_benchmark PRIVATE vnmpc::model Boost::boost benchmark::benchmark)
+
+add_subdirectory(cli)

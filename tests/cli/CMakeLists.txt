@@ -1,0 +1,4 @@
+# Command-line contract: exit statuses and messages, run as the user would.
+add_test(NAME cli_contract COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_contract.sh $<TARGET_FILE:vnmpc>
+  ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_contract PROPERTIES LABELS cli)

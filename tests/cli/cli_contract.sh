@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The vnmpc command-line contract (SPEC §7): exit statuses, one-line errors, atomic outputs.
+# Usage: cli_contract.sh VNMPC SOURCE_DIR
+set -u
+vnmpc="$1"
+src="$2"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+passed=0
+failed=0
+
+# expect STATUS DESCRIPTION -- COMMAND...: runs COMMAND, checks its exit status, keeps its stderr.
+expect() {
+  local want="$1" what="$2"
+  shift 3
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local got=$?
+  if [ "$got" -eq "$want" ]; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+    echo "FAIL: $what: exit $got, expected $want"
+    sed 's/^/    /' "$tmp/err" | head -5
+  fi
+}
+
+# expect_one_line: the last command's standard error is exactly one line.
+expect_one_line() {
+  local lines
+  lines=$(wc -l <"$tmp/err")
+  if [ "$lines" -eq 1 ]; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL: $1: $lines lines on stderr, expected 1"; fi
+}
+
+expect 0 "--help" -- "$vnmpc" --help
+grep -q "demo" "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --help lists demo"; }
+expect 0 "--version" -- "$vnmpc" --version
+grep -q "^vnmpc [0-9]" "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --version prints vnmpc N"; }
+expect 0 "demo --help" -- "$vnmpc" demo --help
+expect 2 "no command" -- "$vnmpc"
+expect_one_line "no command"
+expect 2 "unknown command" -- "$vnmpc" frobnicate
+expect_one_line "unknown command"
+expect 2 "unknown flag" -- "$vnmpc" demo --no-such-flag
+expect_one_line "unknown flag"
+expect 2 "missing flag value" -- "$vnmpc" demo --out
+expect_one_line "missing flag value"
+
+expect 0 "demo runs" -- "$vnmpc" --quiet demo --out "$tmp/demo"
+[ -s "$tmp/demo/report.md" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: demo wrote report.md"; }
+ls -a "$tmp/demo" | grep -q '\.tmp' && { failed=$((failed + 1)); echo "FAIL: demo left a temporary file"; } || passed=$((passed + 1))
+
+# Further per-command checks live next to the commands' own tests.
+for extra in "$src"/tests/cli/contract_*.sh; do
+  [ -f "$extra" ] || continue
+  # shellcheck source=/dev/null
+  source "$extra"
+done
+
+echo "cli contract: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
