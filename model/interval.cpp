@@ -82,7 +82,8 @@ std::uint64_t power_of_ten(int n) {
 }  // namespace
 
 Interval::Interval(double v) : lo_(v), hi_(v) {
-  if (!std::isfinite(v)) precondition("expected a finite number for a point interval, got " + show(v));
+  if (!std::isfinite(v))
+    precondition("expected a finite number for a point interval, got " + show(v));
 }
 
 Interval::Interval(double lo, double hi) : lo_(lo), hi_(hi) {
@@ -289,7 +290,8 @@ std::string format_bound(double v, bool round_up, int digits) {
 
 std::string to_string(const Interval& x, int digits) {
   if (x.is_empty()) return "[empty]";
-  return "[" + format_bound(x.lo(), false, digits) + ", " + format_bound(x.hi(), true, digits) + "]";
+  return "[" + format_bound(x.lo(), false, digits) + ", " + format_bound(x.hi(), true, digits) +
+         "]";
 }
 
 std::ostream& operator<<(std::ostream& os, const Interval& x) { return os << to_string(x); }

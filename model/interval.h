@@ -111,7 +111,6 @@ inline Interval operator-(const Interval& x, const Interval& y) noexcept {
   return Interval::unchecked(internal::sub_down(x.lo(), y.hi()), internal::sub_up(x.hi(), y.lo()));
 }
 
-
 inline Interval operator*(const Interval& x, const Interval& y) noexcept {
   using internal::mul_down;
   using internal::mul_up;

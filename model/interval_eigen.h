@@ -64,7 +64,8 @@ bool subset(const Eigen::MatrixBase<A>& x, const Eigen::MatrixBase<B>& y) {
 
 /// Midpoints and upper bounds of widths, componentwise.
 template <class A>
-Eigen::Matrix<double, A::RowsAtCompileTime, A::ColsAtCompileTime> mid(const Eigen::MatrixBase<A>& x) {
+Eigen::Matrix<double, A::RowsAtCompileTime, A::ColsAtCompileTime> mid(
+    const Eigen::MatrixBase<A>& x) {
   return x.unaryExpr([](const Interval& a) { return a.mid(); });
 }
 template <class A>

@@ -23,9 +23,7 @@ class OutputSet {
   /// Throws std::runtime_error naming the file on an I/O failure; files already renamed stay.
   void commit();
 
-  const std::vector<std::pair<std::filesystem::path, std::string>>& files() const {
-    return files_;
-  }
+  const std::vector<std::pair<std::filesystem::path, std::string>>& files() const { return files_; }
 
  private:
   std::vector<std::filesystem::path> inputs_;

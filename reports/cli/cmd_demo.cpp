@@ -31,8 +31,8 @@ StageResult interval_stage() {
   const Interval sum = tenth + tenth + tenth;
   md << "Rigorous outward rounding (round-to-nearest plus outward ulp steps, MPFI-checked).\n\n"
      << "- 0.1 as an interval: `" << to_string(tenth) << "`\n"
-     << "- 0.1 + 0.1 + 0.1 = `" << to_string(sum) << "` (contains 0.3: "
-     << (sum.contains(0.3) ? "yes" : "no") << ")\n"
+     << "- 0.1 + 0.1 + 0.1 = `" << to_string(sum)
+     << "` (contains 0.3: " << (sum.contains(0.3) ? "yes" : "no") << ")\n"
      << "- pi = `" << to_string(pi()) << "`, sin(pi) = `" << to_string(sin(pi())) << "`\n";
   r.markdown = md.str();
   return r;
@@ -59,7 +59,8 @@ int run_demo(const DemoOptions& options) {
 
   std::ostringstream md;
   md << "# vnmpc demo report\n\n| stage | status |\n|---|---|\n";
-  for (const auto& s : stages) md << "| " << s.name << " | " << (s.built ? "ran" : "not built yet") << " |\n";
+  for (const auto& s : stages)
+    md << "| " << s.name << " | " << (s.built ? "ran" : "not built yet") << " |\n";
   for (const auto& s : stages) {
     if (s.built) md << "\n## " << s.name << "\n\n" << s.markdown;
   }

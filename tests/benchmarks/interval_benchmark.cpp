@@ -11,11 +11,12 @@
 
 namespace {
 
-using BoostInterval = boost::numeric::interval<
-    double, boost::numeric::interval_lib::policies<
-                boost::numeric::interval_lib::save_state<
-                    boost::numeric::interval_lib::rounded_transc_std<double>>,
-                boost::numeric::interval_lib::checking_base<double>>>;
+using BoostInterval =
+    boost::numeric::interval<double,
+                             boost::numeric::interval_lib::policies<
+                                 boost::numeric::interval_lib::save_state<
+                                     boost::numeric::interval_lib::rounded_transc_std<double>>,
+                                 boost::numeric::interval_lib::checking_base<double>>>;
 
 constexpr int kN = 1024;
 
@@ -46,30 +47,35 @@ void run(benchmark::State& state, Op op, double lo = 0.5, double hi = 2.0) {
     }
   }
   state.SetItemsProcessed(state.iterations() * kN);
-  state.counters["ns_per_op"] = benchmark::Counter(
-      static_cast<double>(state.iterations() * kN), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_op"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kN),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-#define VNMPC_BENCH_BINARY(NAME, EXPR)                                                       \
-  void NAME##_double(benchmark::State& s) { run<double>(s, [](auto a, [[maybe_unused]] auto b) { return EXPR; }); } \
-  void NAME##_vnmpc(benchmark::State& s) {                                                   \
-    run<vnmpc::Interval>(s, [](auto a, [[maybe_unused]] auto b) { return EXPR; });                            \
-  }                                                                                          \
-  void NAME##_boost(benchmark::State& s) { run<BoostInterval>(s, [](auto a, [[maybe_unused]] auto b) { return EXPR; }); } \
-  BENCHMARK(NAME##_double);                                                                  \
-  BENCHMARK(NAME##_vnmpc);                                                                   \
+#define VNMPC_BENCH_BINARY(NAME, EXPR)                                             \
+  void NAME##_double(benchmark::State& s) {                                        \
+    run<double>(s, [](auto a, [[maybe_unused]] auto b) { return EXPR; });          \
+  }                                                                                \
+  void NAME##_vnmpc(benchmark::State& s) {                                         \
+    run<vnmpc::Interval>(s, [](auto a, [[maybe_unused]] auto b) { return EXPR; }); \
+  }                                                                                \
+  void NAME##_boost(benchmark::State& s) {                                         \
+    run<BoostInterval>(s, [](auto a, [[maybe_unused]] auto b) { return EXPR; });   \
+  }                                                                                \
+  BENCHMARK(NAME##_double);                                                        \
+  BENCHMARK(NAME##_vnmpc);                                                         \
   BENCHMARK(NAME##_boost)
 
 VNMPC_BENCH_BINARY(add, a + b);
-VNMPC_BENCH_BINARY(mul, a * b);
+VNMPC_BENCH_BINARY(mul, a* b);
 VNMPC_BENCH_BINARY(div, a / b);
 
-using std::exp;
-using std::sin;
-using std::sqrt;
 using boost::numeric::exp;
 using boost::numeric::sin;
 using boost::numeric::sqrt;
+using std::exp;
+using std::sin;
+using std::sqrt;
 VNMPC_BENCH_BINARY(sqrt, sqrt(a));
 VNMPC_BENCH_BINARY(exp, exp(a));
 VNMPC_BENCH_BINARY(sin, sin(a));

@@ -84,8 +84,10 @@ struct Tally {
       if (ok) {
         const double lo = mpfr_get_d(o.lo.v, MPFR_RNDD);
         const double hi = mpfr_get_d(o.hi.v, MPFR_RNDU);
-        if (std::isfinite(lo) && std::isfinite(ours.lo())) ulps.push_back(ordinal(lo) - ordinal(ours.lo()));
-        if (std::isfinite(hi) && std::isfinite(ours.hi())) ulps.push_back(ordinal(ours.hi()) - ordinal(hi));
+        if (std::isfinite(lo) && std::isfinite(ours.lo()))
+          ulps.push_back(ordinal(lo) - ordinal(ours.lo()));
+        if (std::isfinite(hi) && std::isfinite(ours.hi()))
+          ulps.push_back(ordinal(ours.hi()) - ordinal(hi));
       }
     }
     if (!ok) {
@@ -104,10 +106,10 @@ struct Tally {
     std::sort(ulps.begin(), ulps.end());
     const std::int64_t median = ulps.empty() ? 0 : ulps[ulps.size() / 2];
     const std::int64_t worst = ulps.empty() ? 0 : ulps.back();
-    std::printf("[oracle] %-6s %7ld cases, %ld containment failures, extra width vs correctly "
-                "rounded hull: median %lld ulp, max %lld ulp\n",
-                op.c_str(), cases, failures, static_cast<long long>(median),
-                static_cast<long long>(worst));
+    std::printf(
+        "[oracle] %-6s %7ld cases, %ld containment failures, extra width vs correctly "
+        "rounded hull: median %lld ulp, max %lld ulp\n",
+        op.c_str(), cases, failures, static_cast<long long>(median), static_cast<long long>(worst));
     EXPECT_EQ(failures, 0) << first_failure;
     EXPECT_GE(cases, kCases);
   }
@@ -120,23 +122,34 @@ class Gen {
 
   double any_double() {
     switch (pick(12)) {
-      case 0: return 0.0;
-      case 1: return -0.0;
-      case 2: return signed_(std::numeric_limits<double>::denorm_min() * static_cast<double>(1 + pick(1000)));
-      case 3: return signed_(std::numeric_limits<double>::max() / (1.0 + uniform()));
-      case 4: return signed_(std::ldexp(1.0, static_cast<int>(pick(2098)) - 1074));
-      case 5: return signed_(std::ldexp(1.0 + uniform(), static_cast<int>(pick(2046)) - 1022));
-      default: return signed_(std::ldexp(1.0 + uniform(), static_cast<int>(pick(80)) - 40));
+      case 0:
+        return 0.0;
+      case 1:
+        return -0.0;
+      case 2:
+        return signed_(std::numeric_limits<double>::denorm_min() *
+                       static_cast<double>(1 + pick(1000)));
+      case 3:
+        return signed_(std::numeric_limits<double>::max() / (1.0 + uniform()));
+      case 4:
+        return signed_(std::ldexp(1.0, static_cast<int>(pick(2098)) - 1074));
+      case 5:
+        return signed_(std::ldexp(1.0 + uniform(), static_cast<int>(pick(2046)) - 1022));
+      default:
+        return signed_(std::ldexp(1.0 + uniform(), static_cast<int>(pick(80)) - 40));
     }
   }
 
-  double moderate() { return signed_(std::ldexp(1.0 + uniform(), static_cast<int>(pick(40)) - 20)); }
+  double moderate() {
+    return signed_(std::ldexp(1.0 + uniform(), static_cast<int>(pick(40)) - 20));
+  }
 
   double near_half_pi_multiple() {
     const double k = static_cast<double>(static_cast<long>(pick(2000001)) - 1000000);
     double x = k * 0x1.921fb54442d18p+0;
     const int steps = static_cast<int>(pick(9)) - 4;
-    for (int i = 0; i < std::abs(steps); ++i) x = steps > 0 ? std::nextafter(x, kInf) : std::nextafter(x, -kInf);
+    for (int i = 0; i < std::abs(steps); ++i)
+      x = steps > 0 ? std::nextafter(x, kInf) : std::nextafter(x, -kInf);
     return x;
   }
 
@@ -145,7 +158,8 @@ class Gen {
   Interval interval(G g, bool allow_unbounded = true) {
     double a = g();
     switch (pick(allow_unbounded ? 8 : 6)) {
-      case 0: return Interval(a);
+      case 0:
+        return Interval(a);
       case 1: {
         double b = a;
         const int n = 1 + static_cast<int>(pick(64));
@@ -157,8 +171,10 @@ class Gen {
         const double b = a + std::fabs(a) * uniform() * 1e-3;
         return Interval(a, std::isfinite(b) ? std::max(a, b) : a);
       }
-      case 6: return Interval(-kInf, a);
-      case 7: return Interval(a, kInf);
+      case 6:
+        return Interval(-kInf, a);
+      case 7:
+        return Interval(a, kInf);
       default: {
         const double b = g();
         return Interval(std::min(a, b), std::max(a, b));
@@ -183,8 +199,8 @@ std::string show(const Interval& x) {
 // ---- binary operations ----
 using MpfiBinary = int (*)(mpfi_ptr, mpfi_srcptr, mpfi_srcptr);
 
-void run_binary(const char* name, std::function<Interval(Interval, Interval)> ours, MpfiBinary theirs,
-                bool skip_zero_divisor = false) {
+void run_binary(const char* name, std::function<Interval(Interval, Interval)> ours,
+                MpfiBinary theirs, bool skip_zero_divisor = false) {
   Gen gen(12345);
   Tally t(name);
   int done = 0;
@@ -204,16 +220,20 @@ void run_binary(const char* name, std::function<Interval(Interval, Interval)> ou
 }
 
 TEST(IntervalOracle, AddEnclosesExactSum) {
-  run_binary("add", [](Interval a, Interval b) { return a + b; }, mpfi_add);
+  run_binary(
+      "add", [](Interval a, Interval b) { return a + b; }, mpfi_add);
 }
 TEST(IntervalOracle, SubEnclosesExactDifference) {
-  run_binary("sub", [](Interval a, Interval b) { return a - b; }, mpfi_sub);
+  run_binary(
+      "sub", [](Interval a, Interval b) { return a - b; }, mpfi_sub);
 }
 TEST(IntervalOracle, MulEnclosesExactProduct) {
-  run_binary("mul", [](Interval a, Interval b) { return a * b; }, mpfi_mul);
+  run_binary(
+      "mul", [](Interval a, Interval b) { return a * b; }, mpfi_mul);
 }
 TEST(IntervalOracle, DivEnclosesExactQuotient) {
-  run_binary("div", [](Interval a, Interval b) { return a / b; }, mpfi_div, true);
+  run_binary(
+      "div", [](Interval a, Interval b) { return a / b; }, mpfi_div, true);
 }
 
 // ---- unary operations ----
@@ -241,9 +261,12 @@ void run_unary(const char* name, Interval (*ours)(const Interval&), MpfiUnary th
 double mixed(Gen& g) { return g.pick(3) ? g.moderate() : g.any_double(); }
 double trig_arg(Gen& g) {
   switch (g.pick(4)) {
-    case 0: return g.near_half_pi_multiple();
-    case 1: return g.any_double();
-    default: return g.moderate();
+    case 0:
+      return g.near_half_pi_multiple();
+    case 1:
+      return g.any_double();
+    default:
+      return g.moderate();
   }
 }
 
@@ -257,7 +280,9 @@ TEST(IntervalOracle, LogEnclosesExactLog) {
 }
 TEST(IntervalOracle, SinEnclosesExactSin) { run_unary("sin", sin, mpfi_sin, trig_arg); }
 TEST(IntervalOracle, CosEnclosesExactCos) { run_unary("cos", cos, mpfi_cos, trig_arg); }
-TEST(IntervalOracle, TanEnclosesExactTan) { run_unary("tan", tan, mpfi_tan, trig_arg, Interval::entire(), true); }
+TEST(IntervalOracle, TanEnclosesExactTan) {
+  run_unary("tan", tan, mpfi_tan, trig_arg, Interval::entire(), true);
+}
 TEST(IntervalOracle, AtanEnclosesExactAtan) { run_unary("atan", atan, mpfi_atan, mixed); }
 TEST(IntervalOracle, AbsEnclosesExactAbs) { run_unary("abs", abs, mpfi_abs, mixed); }
 
@@ -266,7 +291,9 @@ TEST(IntervalOracle, PowEnclosesExactPower) {
   Gen gen(99);
   Tally t("pow");
   for (int i = 0; i < kCases; ++i) {
-    const Interval x = gen.interval([&] { return std::ldexp(gen.uniform() * 4 - 2, static_cast<int>(gen.pick(20)) - 10); }, false);
+    const Interval x = gen.interval(
+        [&] { return std::ldexp(gen.uniform() * 4 - 2, static_cast<int>(gen.pick(20)) - 10); },
+        false);
     const int n = static_cast<int>(gen.pick(17)) - 4;  // -4..12
     Oracle o;
     if (n < 0 && x.contains_zero()) {
@@ -275,7 +302,10 @@ TEST(IntervalOracle, PowEnclosesExactPower) {
     } else {
       // x^n is monotone on each sign of x; its range is spanned by the ends and 0 (even n).
       Mr a, b;
-      auto bound = [&](double v, mpfr_rnd_t rnd, mpfr_t out) { mpfr_set_d(out, v, rnd); mpfr_pow_si(out, out, n, rnd); };
+      auto bound = [&](double v, mpfr_rnd_t rnd, mpfr_t out) {
+        mpfr_set_d(out, v, rnd);
+        mpfr_pow_si(out, out, n, rnd);
+      };
       Mr e1lo, e1hi, e2lo, e2hi;
       bound(x.lo(), MPFR_RNDD, e1lo.v);
       bound(x.lo(), MPFR_RNDU, e1hi.v);
@@ -284,7 +314,10 @@ TEST(IntervalOracle, PowEnclosesExactPower) {
       mpfr_min(o.lo.v, e1lo.v, e2lo.v, MPFR_RNDD);
       mpfr_max(o.hi.v, e1hi.v, e2hi.v, MPFR_RNDU);
       if (n % 2 == 0 && n > 0 && x.contains_zero()) mpfr_set_zero(o.lo.v, 1);
-      if (n == 0) { mpfr_set_d(o.lo.v, 1.0, MPFR_RNDD); mpfr_set_d(o.hi.v, 1.0, MPFR_RNDU); }
+      if (n == 0) {
+        mpfr_set_d(o.lo.v, 1.0, MPFR_RNDD);
+        mpfr_set_d(o.hi.v, 1.0, MPFR_RNDU);
+      }
     }
     t.check("pow(" + show(x) + ", " + std::to_string(n) + ")", pow(x, n), o);
   }
@@ -327,7 +360,8 @@ TEST(IntervalOracle, LibmErrorIsWithinTheAssumedBound) {
   for (const Fn& fn : fns) {
     double worst = 0.0;
     for (int i = 0; i < kCases; ++i) {
-      double x = fn.name[0] == 's' || fn.name[0] == 'c' || fn.name[0] == 't' ? trig_arg(gen) : mixed(gen);
+      double x =
+          fn.name[0] == 's' || fn.name[0] == 'c' || fn.name[0] == 't' ? trig_arg(gen) : mixed(gen);
       if (fn.positive_only) x = std::fabs(x);
       if (x == 0.0 && fn.positive_only) continue;
       const double ours = fn.f(x);

@@ -25,8 +25,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   if (x.lo() <= lo && x.hi() >= hi && x.lo() >= l && x.hi() <= h) {
     return ::testing::AssertionSuccess();
   }
-  return ::testing::AssertionFailure() << to_string(x) << " is not a tight enclosure of ["
-                                       << lo << ", " << hi << "]";
+  return ::testing::AssertionFailure()
+         << to_string(x) << " is not a tight enclosure of [" << lo << ", " << hi << "]";
 }
 
 TEST(Interval, ConstructorRejectsReversedBoundsWithAClearMessage) {
