@@ -13,6 +13,14 @@ using internal::kMax;
 
 namespace {
 
+// Joins the parts of a message (std::string's operator+ trips GCC 12's -Wrestrict, PR 105329).
+template <class... Parts>
+std::string join(const Parts&... parts) {
+  std::string out;
+  (out.append(parts), ...);
+  return out;
+}
+
 [[noreturn]] void precondition(const std::string& what) { throw std::invalid_argument(what); }
 
 std::string show(double v) {
@@ -83,12 +91,12 @@ std::uint64_t power_of_ten(int n) {
 
 Interval::Interval(double v) : lo_(v), hi_(v) {
   if (!std::isfinite(v))
-    precondition("expected a finite number for a point interval, got " + show(v));
+    precondition(join("expected a finite number for a point interval, got ", show(v)));
 }
 
 Interval::Interval(double lo, double hi) : lo_(lo), hi_(hi) {
   if (std::isnan(lo) || std::isnan(hi) || lo > hi || lo == kInf || hi == -kInf) {
-    precondition("expected an interval with lo <= hi, got [" + show(lo) + ", " + show(hi) + "]");
+    precondition(join("expected an interval with lo <= hi, got [", show(lo), ", ", show(hi), "]"));
   }
 }
 
@@ -98,7 +106,7 @@ Interval Interval::decimal(std::string_view text) {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (s.empty() || end != s.c_str() + s.size() || std::isnan(v)) {
-    precondition("expected a decimal number, got '" + s + "'");
+    precondition(join("expected a decimal number, got '", s, "'"));
   }
   // strtod rounds to nearest, so the real value lies between the neighbours of v.
   return unchecked(internal::next_down(v), internal::next_up(v));
@@ -290,8 +298,8 @@ std::string format_bound(double v, bool round_up, int digits) {
 
 std::string to_string(const Interval& x, int digits) {
   if (x.is_empty()) return "[empty]";
-  return "[" + format_bound(x.lo(), false, digits) + ", " + format_bound(x.hi(), true, digits) +
-         "]";
+  return join("[", format_bound(x.lo(), false, digits), ", ", format_bound(x.hi(), true, digits),
+              "]");
 }
 
 std::ostream& operator<<(std::ostream& os, const Interval& x) { return os << to_string(x); }
