@@ -16,6 +16,10 @@ option(VNMPC_BUILD_TESTS "Build the tests and benchmarks" ON)
 # Rigour: interval rounding assumes IEEE binary64 round-to-nearest without contraction into FMA
 # and without fast-math reassociation (model/internal/rounding.h).
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
+# GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(VNMPC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -114,8 +114,17 @@ inline Interval operator-(const Interval& x, const Interval& y) noexcept {
 inline Interval operator*(const Interval& x, const Interval& y) noexcept {
   using internal::mul_down;
   using internal::mul_up;
-  if (x.is_empty() || y.is_empty()) return Interval::empty();
   const double a = x.lo(), b = x.hi(), c = y.lo(), d = y.hi();
+  if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) {
+    // Bounded (the common case): branch-free, the extreme corner products bounded outward.
+    const double p1 = a * c, p2 = a * d, p3 = b * c, p4 = b * d;
+    const double lo = std::min(std::min(p1, p2), std::min(p3, p4));
+    const double hi = std::max(std::max(p1, p2), std::max(p3, p4));
+    if (std::isfinite(lo) && std::isfinite(hi)) {
+      return Interval::unchecked(internal::pred_bound(lo), internal::succ_bound(hi));
+    }  // overflow: the exact case analysis below
+  }
+  if (x.is_empty() || y.is_empty()) return Interval::empty();
   if (a >= 0.0) {
     if (c >= 0.0) return Interval::unchecked(mul_down(a, c), mul_up(b, d));
     if (d <= 0.0) return Interval::unchecked(mul_down(b, c), mul_up(a, d));

@@ -19,7 +19,7 @@ vnmpc_test(interval_test SOURCES model/interval_test.cpp LIBS vnmpc::model)
 # of the interval sources compiled at -O0, so correctness cannot depend on optimisation.
 add_library(vnmpc_model_O0 STATIC ${VNMPC_MODEL_SOURCES})
 target_include_directories(vnmpc_model_O0 PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vnmpc_model_O0 PUBLIC Eigen3::Eigen)
+target_link_libraries(vnmpc_model_O0 PUBLIC Eigen3::Eigen Boost::boost nlohmann_json::nlohmann_json)
 target_compile_options(vnmpc_model_O0 PRIVATE -O0)
 
 foreach(variant O3 O0)

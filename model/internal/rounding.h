@@ -35,7 +35,20 @@ inline double next_up(double x) noexcept {
 /// The largest double strictly smaller than x.
 inline double next_down(double x) noexcept { return -next_up(-x); }
 
-/// Lower bound of a+b (exact: the largest double <= a+b).
+/// An upper bound of the successor of a finite x, without branches: x + (2^-52 |x| + eta).
+/// 2^-52 |x| >= ulp(x) for normal x and eta = ulp for subnormals, so by monotonicity of
+/// rounding the sum rounds to at least succ(x) (and at most two ulps above x).
+inline double succ_bound(double x) noexcept {
+  return x + (0x1p-52 * std::fabs(x) + std::numeric_limits<double>::denorm_min());
+}
+
+/// A lower bound of the predecessor of a finite x.
+inline double pred_bound(double x) noexcept {
+  return x - (0x1p-52 * std::fabs(x) + std::numeric_limits<double>::denorm_min());
+}
+
+/// Lower bound of a+b: TwoSum gives the exact rounding error, and the result steps down only
+/// when the rounded sum is above the exact one.
 inline double add_down(double a, double b) noexcept {
   const double s = a + b;
   if (!std::isfinite(s)) {
@@ -45,7 +58,8 @@ inline double add_down(double a, double b) noexcept {
   const double bb = s - a;
   const double err = (a - (s - bb)) + (b - bb);
   if (!std::isfinite(err)) return next_down(s);
-  return err < 0.0 ? next_down(s) : s;
+  const double stepped = pred_bound(s);
+  return err < 0.0 ? stepped : s;
 }
 
 /// Upper bound of a+b (exact: the smallest double >= a+b).

@@ -107,7 +107,7 @@ TEST(Interval, SqrtAndLogIntersectTheirDomain) {
 TEST(Interval, SquareOfASymmetricIntervalStartsAtZero) {
   EXPECT_TRUE(Tight(sqr(Interval(-3.0, 2.0)), 0.0, 9.0));
   EXPECT_EQ(sqr(Interval(-3.0, 2.0)).lo(), 0.0);
-  EXPECT_TRUE(Tight(Interval(-3.0, 2.0) * Interval(-3.0, 2.0), -6.0, 9.0));  // dependency
+  EXPECT_TRUE(Tight(Interval(-3.0, 2.0) * Interval(-3.0, 2.0), -6.0, 9.0, 2));  // dependency
   EXPECT_TRUE(Tight(pow(Interval(-3.0, 2.0), 2), 0.0, 9.0, 2));
   EXPECT_TRUE(pow(Interval(-2.0, 1.0), 3).contains(-8.0));
   EXPECT_TRUE(pow(Interval(2.0), -2).contains(0.25));

@@ -1,0 +1,64 @@
+#include "model/point_integrator.h"
+
+#include <algorithm>
+#include <boost/numeric/odeint.hpp>
+#include <cmath>
+#include <stdexcept>
+
+namespace vnmpc {
+
+const std::vector<double>& PiecewiseConstantInput::at(double t) const {
+  if (values.empty()) throw std::invalid_argument("expected at least one input value");
+  if (dt <= 0.0) return values.front();
+  const auto j = static_cast<std::size_t>(std::max(0.0, std::floor(t / dt)));
+  return values[std::min(j, values.size() - 1)];
+}
+
+std::vector<std::vector<double>> simulate_point(const OdeModel& model, std::vector<double> y,
+                                                const std::vector<double>& params,
+                                                const PiecewiseConstantInput& input,
+                                                const std::vector<double>& times,
+                                                const PointIntegratorOptions& options) {
+  namespace odeint = boost::numeric::odeint;
+  using State = std::vector<double>;
+  if (static_cast<int>(y.size()) != model.n_states() ||
+      static_cast<int>(params.size()) != model.n_params()) {
+    throw std::invalid_argument("simulate_point: expected " + std::to_string(model.n_states()) +
+                                " states and " + std::to_string(model.n_params()) + " parameters");
+  }
+  std::vector<std::vector<double>> out;
+  out.reserve(times.size());
+  double t = 0.0;
+  std::size_t next = 0;
+  while (next < times.size() && times[next] <= 0.0) {
+    out.push_back(y);
+    ++next;
+  }
+  while (next < times.size()) {
+    const double segment_end =
+        input.dt > 0.0 ? (std::floor(t / input.dt + 0.5) + 1.0) * input.dt : times.back();
+    const std::vector<double> u = input.at(t + 0.5 * (input.dt > 0 ? input.dt : 1.0) * 1e-9);
+    auto rhs = [&](const State& x, State& dx, double) {
+      dx.resize(x.size());
+      model.rhs(x.data(), u.data(), params.data(), dx.data());
+    };
+    std::vector<double> obs_times{t};
+    std::size_t last = next;
+    while (last < times.size() && times[last] <= segment_end) obs_times.push_back(times[last++]);
+    const double stop = std::min(segment_end, times.back());
+    if (obs_times.back() < stop) obs_times.push_back(stop);
+    auto stepper = odeint::make_dense_output(options.abs_tol, options.rel_tol,
+                                             odeint::runge_kutta_dopri5<State>());
+    std::vector<State> states;
+    odeint::integrate_times(stepper, rhs, y, obs_times.begin(), obs_times.end(),
+                            options.initial_step,
+                            [&](const State& x, double) { states.push_back(x); });
+    for (std::size_t i = next; i < last; ++i) out.push_back(states[1 + (i - next)]);
+    y = states.back();
+    t = stop;
+    next = last;
+  }
+  return out;
+}
+
+}  // namespace vnmpc

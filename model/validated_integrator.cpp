@@ -1,0 +1,512 @@
+#include "model/validated_integrator.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include "model/internal/taylor_evaluator.h"
+
+namespace vnmpc {
+
+using internal::TaylorEvaluator;
+
+std::string ValidatedIntegratorOptions::validate() const {
+  if (order < 2 || order > 40) return "expected order in 2..40, got " + std::to_string(order);
+  if (apriori_order < 1) return "expected apriori_order >= 1";
+  if (jacobian_order < 1) return "expected jacobian_order >= 1";
+  if (!(abs_tol > 0.0)) return "expected abs_tol > 0";
+  if (!(rel_tol >= 0.0)) return "expected rel_tol >= 0";
+  if (!(min_step > 0.0) || !(max_step >= min_step)) return "expected 0 < min_step <= max_step";
+  if (max_steps < 1) return "expected max_steps >= 1";
+  if (max_input_symbols < 1) return "expected max_input_symbols >= 1";
+  if (!(blow_up_width > 0.0)) return "expected blow_up_width > 0";
+  return {};
+}
+
+std::string to_string(IntegrationStatus status) {
+  switch (status) {
+    case IntegrationStatus::kCompleted: return "completed";
+    case IntegrationStatus::kStepSizeUnderflow: return "step-size-underflow";
+    case IntegrationStatus::kBlowUp: return "blow-up";
+    case IntegrationStatus::kMaxSteps: return "max-steps";
+  }
+  return "?";
+}
+
+std::string ValidatedIntegratorSummary::brief_report() const {
+  std::ostringstream out;
+  out << to_string(status) << " at t = " << t_reached << " s after " << steps << " steps ("
+      << rejected_steps << " rejected), " << seconds * 1e3 << " ms";
+  if (!message.empty()) out << ": " << message;
+  return out.str();
+}
+
+std::vector<Interval> Tube::at(double t) const {
+  std::vector<Interval> result;
+  for (const auto& s : steps) {
+    if (t < s.t_lo || t > s.t_hi) continue;
+    if (result.empty()) {
+      result = s.all;
+    } else {
+      for (std::size_t i = 0; i < result.size(); ++i) result[i] = hull(result[i], s.all[i]);
+    }
+  }
+  return result;
+}
+
+struct ValidatedIntegrator::Workspace {
+  Workspace(const OdeModel& model, int order, int max_grad)
+      : center(model.graph(), order, 0),
+        jac(model.graph(), order, max_grad),
+        rem(model.graph(), order + 1, 0) {}
+  TaylorEvaluator center, jac, rem;
+  std::vector<Interval> graph_values, jd;
+  TaylorEvaluator::Seeds seeds;
+};
+
+namespace {
+
+double mag_or_zero(const Interval& x) { return x.is_empty() ? 0.0 : x.mag(); }
+
+Interval symmetric(double r) { return Interval::unchecked(-r, r); }
+
+}  // namespace
+
+ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegratorOptions options)
+    : model_(model), options_(options) {
+  if (const std::string why = options_.validate(); !why.empty()) {
+    throw std::invalid_argument("ValidatedIntegratorOptions: " + why);
+  }
+  const int max_grad = model.n_states() + model.n_params() + model.n_inputs();
+  ws_ = std::make_unique<Workspace>(model, options_.order, max_grad);
+}
+
+ValidatedIntegrator::~ValidatedIntegrator() = default;
+
+SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
+                                      const std::vector<Interval>& params, double t0) const {
+  const int n = model_.n_states();
+  if (static_cast<int>(y0.size()) != n || static_cast<int>(params.size()) != model_.n_params()) {
+    throw std::invalid_argument("expected " + std::to_string(n) + " states and " +
+                                std::to_string(model_.n_params()) + " parameters, got " +
+                                std::to_string(y0.size()) + " and " + std::to_string(params.size()));
+  }
+  SetState s;
+  s.t = t0;
+  s.center.resize(n);
+  s.r.resize(n);
+  s.box = y0;
+  for (int i = 0; i < n; ++i) {
+    if (y0[i].is_empty() || !y0[i].is_bounded()) throw std::invalid_argument("expected a bounded initial box");
+    s.center[i] = y0[i].mid();
+    s.r[i] = y0[i] - s.center[i];
+  }
+  s.b.assign(static_cast<std::size_t>(n) * n, 0.0);
+  s.b_inv.assign(static_cast<std::size_t>(n) * n, Interval(0.0));
+  for (int i = 0; i < n; ++i) {
+    s.b[i * n + i] = 1.0;
+    s.b_inv[i * n + i] = Interval(1.0);
+  }
+  for (int j = 0; j < model_.n_params(); ++j) {
+    if (params[j].is_empty() || !params[j].is_bounded()) throw std::invalid_argument("expected bounded parameters");
+    if (params[j].is_point()) continue;
+    s.symbols.push_back(params[j] - params[j].mid());
+    s.symbol_param.push_back(j);
+  }
+  s.a.assign(static_cast<std::size_t>(n) * s.symbols.size(), 0.0);
+  return s;
+}
+
+ValidatedIntegratorSummary ValidatedIntegrator::integrate(
+    const std::vector<Interval>& y0, const std::vector<Interval>& params,
+    const std::vector<std::vector<Interval>>& inputs, double dt, double t_end, Tube* tube) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!(dt > 0.0) || inputs.empty()) throw std::invalid_argument("expected dt > 0 and inputs");
+  SetState state = initial(y0, params, 0.0);
+  ValidatedIntegratorSummary total;
+  for (std::size_t j = 0; state.t < t_end; ++j) {
+    const double next = std::min(t_end, static_cast<double>(j + 1) * dt);
+    const auto& u = inputs[std::min(j, inputs.size() - 1)];
+    ValidatedIntegratorSummary s = advance(state, params, u, next, tube);
+    total.steps += s.steps;
+    total.rejected_steps += s.rejected_steps;
+    total.t_reached = s.t_reached;
+    if (!s.ok()) {
+      total.status = s.status;
+      total.message = s.message;
+      break;
+    }
+  }
+  total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return total;
+}
+
+ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
+                                                        const std::vector<Interval>& params,
+                                                        const std::vector<Interval>& input,
+                                                        double t_end, Tube* tube) {
+  const auto start = std::chrono::steady_clock::now();
+  const int n = model_.n_states();
+  const int m = model_.n_inputs();
+  const int np = model_.n_params();
+  const int K = options_.order;
+  if (static_cast<int>(params.size()) != np || static_cast<int>(input.size()) != m) {
+    throw std::invalid_argument("expected " + std::to_string(np) + " parameters and " +
+                                std::to_string(m) + " inputs");
+  }
+  ValidatedIntegratorSummary summary;
+  summary.t_reached = st.t;
+  auto finish = [&](IntegrationStatus status, std::string message) {
+    summary.status = status;
+    summary.message = std::move(message);
+    summary.t_reached = st.t;
+    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return summary;
+  };
+
+  // Centres of parameters and inputs, and this control step's input symbols.
+  std::vector<Interval> p_hat(np), u_hat(m);
+  for (int j = 0; j < np; ++j) p_hat[j] = Interval(params[j].mid());
+  for (int l = 0; l < m; ++l) {
+    if (input[l].is_empty() || !input[l].is_bounded()) throw std::invalid_argument("expected bounded inputs");
+    u_hat[l] = Interval(input[l].mid());
+  }
+  std::vector<int> input_symbol(m, -1);
+  for (int l = 0; l < m; ++l) {
+    if (input[l].is_point()) continue;
+    // Fold the oldest input symbol into the remainder box when there are too many.
+    if (st.input_symbols >= options_.max_input_symbols) {
+      const int s_count = static_cast<int>(st.symbols.size());
+      int oldest = -1;
+      for (int c = 0; c < s_count; ++c) {
+        if (st.symbol_param[c] < 0) {
+          oldest = c;
+          break;
+        }
+      }
+      if (oldest >= 0) {
+        for (int i = 0; i < n; ++i) {
+          Interval add(0.0);
+          for (int q = 0; q < n; ++q) add += st.b_inv[i * n + q] * (st.symbols[oldest] * st.a[q * s_count + oldest]);
+          st.r[i] += add;
+        }
+        std::vector<double> a2(static_cast<std::size_t>(n) * (s_count - 1));
+        for (int i = 0; i < n; ++i) {
+          for (int c = 0, c2 = 0; c < s_count; ++c) {
+            if (c != oldest) a2[i * (s_count - 1) + c2++] = st.a[i * s_count + c];
+          }
+        }
+        st.a = std::move(a2);
+        st.symbols.erase(st.symbols.begin() + oldest);
+        st.symbol_param.erase(st.symbol_param.begin() + oldest);
+        --st.input_symbols;
+      }
+    }
+    const int s_count = static_cast<int>(st.symbols.size());
+    std::vector<double> a2(static_cast<std::size_t>(n) * (s_count + 1), 0.0);
+    for (int i = 0; i < n; ++i) {
+      for (int c = 0; c < s_count; ++c) a2[i * (s_count + 1) + c] = st.a[i * s_count + c];
+    }
+    st.a = std::move(a2);
+    st.symbols.push_back(input[l] - input[l].mid());
+    st.symbol_param.push_back(-1 - l);
+    input_symbol[l] = s_count;
+    ++st.input_symbols;
+  }
+  const int S = static_cast<int>(st.symbols.size());
+
+  // Gradient directions: states, uncertain parameters, this step's uncertain inputs.
+  auto& seeds = ws_->seeds;
+  seeds.state.resize(n);
+  seeds.param.assign(np, -1);
+  seeds.input.assign(m, -1);
+  std::iota(seeds.state.begin(), seeds.state.end(), 0);
+  int G = n;
+  std::vector<int> symbol_dim(S, -1);  // gradient direction of each symbol, if current
+  for (int c = 0; c < S; ++c) {
+    const int code = st.symbol_param[c];
+    if (code >= 0) {
+      seeds.param[code] = G;
+      symbol_dim[c] = G++;
+    }
+  }
+  for (int l = 0; l < m; ++l) {
+    if (input_symbol[l] >= 0) {
+      seeds.input[l] = G;
+      symbol_dim[input_symbol[l]] = G++;
+    }
+  }
+
+  std::vector<Interval> yc(n), boxh(n), ytilde(n), next(n), z(n), phi(n), e(n);
+  std::vector<Interval> jy(static_cast<std::size_t>(n) * n), mr(static_cast<std::size_t>(n) * n),
+      md(static_cast<std::size_t>(n) * S), cmat(static_cast<std::size_t>(n) * n),
+      qinv(static_cast<std::size_t>(n) * n), rnew(n), rep(n), dir(n);
+  std::vector<double> anew(static_cast<std::size_t>(n) * S), tol(n);
+  Eigen::MatrixXd mid_mr(n, n);
+
+  double h_prev = options_.max_step;
+  double rem_coef_width = 0.0, rem_tol = 1.0;  // the limiting remainder of the last step
+  while (st.t < t_end) {
+    if (summary.steps >= options_.max_steps) return finish(IntegrationStatus::kMaxSteps, "max_steps reached");
+    const double remaining = t_end - st.t;
+    for (int i = 0; i < n; ++i) {
+      yc[i] = Interval(st.center[i]);
+      boxh[i] = hull(st.box[i], yc[i]);
+      tol[i] = std::max(options_.abs_tol, options_.rel_tol * st.box[i].width());
+    }
+    // Taylor coefficients of the centre trajectory; step size from their decay.
+    ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
+    double h = std::min({options_.max_step, remaining, 1.25 * h_prev});
+    for (int i = 0; i < n; ++i) {
+      const double c1 = mag_or_zero(ws_->center.coef(i, K));
+      const double c2 = mag_or_zero(ws_->center.coef(i, K - 1));
+      if (c1 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c1, 1.0 / K));
+      if (c2 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c2, 1.0 / (K - 1)));
+    }
+    // The remainder over the a-priori enclosure is what limits h: predict it from the last step.
+    if (rem_coef_width > 0.0) h = std::min(h, 0.9 * std::pow(rem_tol / rem_coef_width, 1.0 / (K + 1)));
+    h = std::max(h, std::min(options_.min_step, remaining));
+    // Taylor coefficients over the whole set, with gradients (independent of h).
+    const int KJ = std::min(options_.jacobian_order, K);
+    ws_->jac.run(boxh.data(), input.data(), params.data(), K, G, &seeds, KJ);
+
+    // A-priori enclosure and remainder; shrink h until both are acceptable.
+    double t1 = 0.0;
+    Interval hI, tau;
+    bool accepted = false;
+    while (true) {
+      t1 = (h >= remaining) ? t_end : st.t + h;
+      hI = Interval(t1) - Interval(st.t);
+      tau = Interval::unchecked(0.0, hI.hi());
+      // A-priori enclosure of order q (q = 1 is Picard-Lindelof). If
+      //   S = sum_{k<q} [0,h]^k y^[k](box) + [0,h]^q y^[q](Y)  lies in the interior of Y,
+      // every solution from the box stays in Y on [0, h]: were t_e < h the first exit time,
+      // Taylor's theorem with Lagrange remainder puts y(t) in S for t <= t_e, so y(t_e) is in
+      // the interior of Y and the solution stays in Y past t_e. Strict inclusion is required.
+      const int q = std::min(options_.apriori_order, K + 1);
+      auto taylor_part = [&](int i) {  // sum_{k<q} tau^k y^[k](box)
+        Interval acc(0.0);
+        for (int k = q - 1; k >= 0; --k) acc = acc * tau + ws_->jac.coef(i, k);
+        return acc;
+      };
+      const Interval tq = pow(tau, q);
+      for (int i = 0; i < n; ++i) {
+        Interval guess = ws_->jac.coef(i, K);
+        for (int k = K - 1; k >= 0; --k) guess = guess * tau + ws_->jac.coef(i, k);
+        ytilde[i] = guess;
+      }
+      bool valid = false;
+      for (int iter = 0; iter < 8 && !valid; ++iter) {
+        // Inflate each component by a fraction of its own spread over the step (never by
+        // another component's scale), plus a floor for components that do not move yet.
+        for (int i = 0; i < n; ++i) {
+          const double spread = std::max(0.0, ytilde[i].width() - boxh[i].width());
+          const double grow = 0.25 * spread + 1e-12 * boxh[i].width() + 1e-15 * boxh[i].mag() + 1e-300;
+          ytilde[i] += symmetric(grow);
+        }
+        ws_->rem.run(ytilde.data(), input.data(), params.data(), q);
+        valid = true;
+        for (int i = 0; i < n; ++i) {
+          next[i] = taylor_part(i) + tq * ws_->rem.coef(i, q);
+          const bool inside = next[i].is_bounded() && next[i].lo() > ytilde[i].lo() &&
+                              next[i].hi() < ytilde[i].hi();
+          if (!inside) valid = false;
+        }
+        for (int i = 0; i < n; ++i) ytilde[i] = valid ? next[i] : hull(ytilde[i], next[i]);
+      }
+      if (valid) {
+        // Refine: the Taylor polynomial over the set for t in [0, h] plus the Lagrange remainder
+        // over the validated enclosure is again an enclosure, and a tighter one; its remainder
+        // is then re-evaluated over the tighter box.
+        const Interval hk = pow(hI, K + 1);
+        for (int pass = 0; pass < 1; ++pass) {
+          ws_->rem.run(ytilde.data(), input.data(), params.data(), K + 1);
+          for (int i = 0; i < n; ++i) {
+            Interval acc = ws_->rem.coef(i, K + 1);
+            for (int k = K; k >= 0; --k) acc = acc * tau + ws_->jac.coef(i, k);
+            const Interval refined = intersect(acc, ytilde[i]);
+            if (!refined.is_empty()) ytilde[i] = refined;
+          }
+        }
+        ws_->rem.run(ytilde.data(), input.data(), params.data(), K + 1);
+        double worst = 0.0;  // largest remainder width relative to its tolerance
+        rem_coef_width = 0.0;
+        for (int i = 0; i < n; ++i) {
+          z[i] = hk * ws_->rem.coef(i, K + 1);
+          const double ratio = z[i].width() / tol[i];
+          if (ratio > worst) {
+            worst = ratio;
+            rem_coef_width = ws_->rem.coef(i, K + 1).width();
+            rem_tol = tol[i];
+          }
+        }
+        if (worst <= 4.0 || h <= options_.min_step) {
+          accepted = true;
+          break;
+        }
+        ++summary.rejected_steps;
+        // The remainder scales like h^(K+1): aim just below the tolerance.
+        const double factor = std::clamp(0.9 * std::pow(1.0 / worst, 1.0 / (K + 1)), 0.1, 0.9);
+        h = std::max(h * factor, options_.min_step);
+        continue;
+      }
+      ++summary.rejected_steps;
+      if (h <= options_.min_step) break;
+      h = std::max(0.5 * h, options_.min_step);
+    }
+    if (!accepted) {
+      return finish(IntegrationStatus::kStepSizeUnderflow,
+                    "no a-priori enclosure could be validated with a step of " +
+                        std::to_string(options_.min_step) + " s");
+    }
+    h_prev = h;
+
+    // Polynomial split at KJ: the low part in mean-value form (centre + Jacobian over the set),
+    // the high part enclosed directly over the set.
+    for (int i = 0; i < n; ++i) {
+      Interval high(0.0);
+      for (int k = K; k > KJ; --k) high = (high + ws_->jac.coef(i, k)) * hI;
+      for (int k = KJ; k > 0; --k) high = high * hI;
+      Interval low = ws_->center.coef(i, KJ);
+      for (int k = KJ - 1; k >= 0; --k) low = low * hI + ws_->center.coef(i, k);
+      phi[i] = low + high;
+    }
+    std::vector<Interval>& jd = ws_->jd;
+    jd.resize(static_cast<std::size_t>(n) * G);
+    for (int i = 0; i < n; ++i) {
+      for (int d = 0; d < G; ++d) {
+        Interval acc = ws_->jac.grad(i, KJ)[d];
+        for (int k = KJ - 1; k >= 0; --k) acc = acc * hI + ws_->jac.grad(i, k)[d];
+        jd[i * G + d] = acc;
+      }
+      for (int l = 0; l < n; ++l) jy[i * n + l] = jd[i * G + l];
+    }
+
+    // Symbol sensitivities: Md = Jy A + direct terms; A' = mid(Md); E1 = (Md - A') D.
+    for (int i = 0; i < n; ++i) {
+      Interval e1(0.0);
+      for (int c = 0; c < S; ++c) {
+        Interval acc = symbol_dim[c] >= 0 ? jd[i * G + symbol_dim[c]] : Interval(0.0);
+        for (int l = 0; l < n; ++l) acc += jy[i * n + l] * st.a[l * S + c];
+        md[i * S + c] = acc;
+        anew[i * S + c] = acc.mid();
+        e1 += (acc - anew[i * S + c]) * st.symbols[c];
+      }
+      e[i] = phi[i] + e1 + z[i];
+    }
+    // Mr = Jy B
+    for (int i = 0; i < n; ++i) {
+      for (int l = 0; l < n; ++l) {
+        Interval acc(0.0);
+        for (int q = 0; q < n; ++q) acc += jy[i * n + q] * st.b[q * n + l];
+        mr[i * n + l] = acc;
+        mid_mr(i, l) = acc.mid();
+      }
+    }
+    // New basis: QR of mid(Mr) with columns sorted by their size times the width of r.
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    std::vector<double> weight(n);
+    for (int l = 0; l < n; ++l) weight[l] = mid_mr.col(l).norm() * st.r[l].width();
+    std::stable_sort(perm.begin(), perm.end(), [&](int x, int y) { return weight[x] > weight[y]; });
+    Eigen::MatrixXd sorted(n, n);
+    for (int l = 0; l < n; ++l) sorted.col(l) = mid_mr.col(perm[l]);
+    Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(sorted).householderQ();
+    if (!q.allFinite()) q.setIdentity();
+    // Enclosure of q^-1: with E = I - q^T q and ||E|| < 1, q^-1 = (I - E)^-1 q^T, so every
+    // entry of q^-1 - q^T is bounded by ||E|| / (1 - ||E||) * max|q|.
+    double enorm = 0.0, qmax = 0.0;
+    for (int i = 0; i < n; ++i) {
+      double row = 0.0;
+      for (int j = 0; j < n; ++j) {
+        Interval acc(i == j ? 1.0 : 0.0);
+        for (int l = 0; l < n; ++l) acc -= Interval(q(l, i)) * q(l, j);
+        row = internal::add_up(row, acc.mag());
+        qmax = std::max(qmax, std::fabs(q(i, j)));
+      }
+      enorm = std::max(enorm, row);
+    }
+    if (!(enorm < 0.5)) {
+      q.setIdentity();
+      enorm = 0.0;
+      qmax = 1.0;
+    }
+    const Interval slack_i = Interval(enorm) / (Interval(1.0) - Interval(enorm)) * Interval(qmax) *
+                             static_cast<double>(n);
+    const double slack = slack_i.hi();
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) qinv[i * n + j] = Interval(q(j, i)) + symmetric(slack);
+    }
+    // r' = (Q^-1 Mr) r + Q^-1 (e - yhat')
+    std::vector<double> center_new(n);
+    for (int i = 0; i < n; ++i) center_new[i] = e[i].mid();
+    for (int i = 0; i < n; ++i) {
+      for (int l = 0; l < n; ++l) {
+        Interval acc(0.0);
+        for (int qq = 0; qq < n; ++qq) acc += qinv[i * n + qq] * mr[qq * n + l];
+        cmat[i * n + l] = acc;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      Interval acc(0.0);
+      for (int l = 0; l < n; ++l) acc += cmat[i * n + l] * st.r[l];
+      for (int l = 0; l < n; ++l) acc += qinv[i * n + l] * (e[l] - center_new[l]);
+      rnew[i] = acc;
+    }
+    // The two enclosures of the new set: the representation and the direct mean-value form.
+    bool bad = false;
+    for (int i = 0; i < n; ++i) {
+      Interval r_i(center_new[i]);
+      for (int c = 0; c < S; ++c) r_i += st.symbols[c] * anew[i * S + c];
+      for (int l = 0; l < n; ++l) r_i += rnew[l] * q(i, l);
+      rep[i] = r_i;
+      Interval d_i = phi[i] + z[i];
+      for (int l = 0; l < n; ++l) d_i += jy[i * n + l] * (boxh[l] - st.center[l]);
+      for (int c = 0; c < S; ++c) {
+        if (symbol_dim[c] >= 0) d_i += jd[i * G + symbol_dim[c]] * st.symbols[c];
+      }
+      dir[i] = d_i;
+      const Interval both = intersect(rep[i], dir[i]);
+      if (both.is_empty() || !both.is_bounded() || both.width() > options_.blow_up_width) bad = true;
+      next[i] = both;
+    }
+    if (bad) {
+      return finish(IntegrationStatus::kBlowUp, "the enclosure became unbounded or too wide");
+    }
+
+    // The box for all t in the step: Taylor polynomial in [0, h] over the set plus remainder.
+    TubeStep step;
+    if (tube) {
+      step.t_lo = st.t;
+      step.t_hi = t1;
+      step.all.resize(n);
+      for (int i = 0; i < n; ++i) {
+        Interval acc = ws_->rem.coef(i, K + 1);
+        for (int k = K; k >= 0; --k) acc = acc * tau + ws_->jac.coef(i, k);
+        const Interval tight = intersect(acc, ytilde[i]);
+        step.all[i] = hull(hull(tight.is_empty() ? ytilde[i] : tight, st.box[i]), next[i]);
+      }
+      step.end = next;
+    }
+
+    st.t = t1;
+    st.center = center_new;
+    st.a = anew;
+    st.r = rnew;
+    for (int i = 0; i < n; ++i) {
+      for (int l = 0; l < n; ++l) {
+        st.b[i * n + l] = q(i, l);
+        st.b_inv[i * n + l] = qinv[i * n + l];
+      }
+    }
+    st.box = next;
+    ++summary.steps;
+    if (tube) tube->steps.push_back(std::move(step));
+  }
+  return finish(IntegrationStatus::kCompleted, {});
+}
+
+}  // namespace vnmpc

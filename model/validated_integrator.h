@@ -1,0 +1,143 @@
+#pragma once
+// Validated integration of an uncertain ODE model: tubes that enclose every solution.
+//
+// Method: Taylor series of order K by automatic differentiation on the model's expression graph
+// (internal/taylor_evaluator.h); a first-order Picard a-priori enclosure with per-component
+// inflation; the mean-value (C^1 Lohner) form for the tight enclosure, with the wrapping effect
+// controlled by a QR-rotated error box and the parameters and inputs kept as symbols of their
+// own: the set at time t is
+//
+//     { yhat + A d + B r  :  d in D, r in R }  intersected with a box,
+//
+// where d are the centred deviations of the uncertain parameters and of each control step's
+// input (never wrapped), A their point sensitivity matrix, B an orthogonal-ish basis and R the
+// wrapped remainder box. Rounding is rigorous throughout (vnmpc::Interval).
+//
+// Guarantee: for every initial state in the initial box, every parameter in the parameter box
+// and every input sequence with each control step's value in that step's input box, the
+// solution lies in the tube's step box for every t of the step, and in the step's end box at
+// its end time. When a step cannot be validated the integrator stops with a status, the time
+// reached and the tube so far; it never returns an unproved box.
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "model/interval.h"
+#include "model/ode_model.h"
+
+namespace vnmpc {
+
+struct ValidatedIntegratorOptions {
+  /// Taylor order K (2..40).
+  int order = 18;
+  /// Order of the Jacobian part of the mean-value form (<= order). The Taylor terms above it
+  /// are enclosed directly over the set: they are tiny, and their gradients cost the most.
+  int jacobian_order = 6;
+  /// Order q of the a-priori enclosure (1 = Picard-Lindelof; higher allows longer steps).
+  int apriori_order = 4;
+  /// Local error target per step, absolute (state units).
+  double abs_tol = 1e-14;
+  /// Local error target per step, relative to the current width of each state component.
+  double rel_tol = 1e-3;
+  /// Smallest step (s) before the integrator gives up.
+  double min_step = 1e-9;
+  /// Largest step (s).
+  double max_step = 0.1;
+  /// At most this many steps per call to advance().
+  int max_steps = 200000;
+  /// Input symbols older than this many control steps are folded into the remainder box.
+  int max_input_symbols = 16;
+  /// A box wider than this in any component counts as blown up.
+  double blow_up_width = 1e8;
+
+  /// Empty if the options are usable, else what is wrong.
+  std::string validate() const;
+};
+
+enum class IntegrationStatus {
+  kCompleted,          ///< reached the end time
+  kStepSizeUnderflow,  ///< no a-priori enclosure could be validated above min_step
+  kBlowUp,             ///< the enclosure became unbounded or wider than blow_up_width
+  kMaxSteps,           ///< max_steps reached
+};
+std::string to_string(IntegrationStatus status);
+
+/// One step of a tube: every solution is in `all` for all t in [t_lo, t_hi], and in `end` at
+/// t_hi. Times are the doubles given (a decimal time like 0.016 means its nearest double).
+struct TubeStep {
+  double t_lo = 0.0;
+  double t_hi = 0.0;
+  std::vector<Interval> all;
+  std::vector<Interval> end;
+};
+
+struct Tube {
+  std::vector<TubeStep> steps;
+  /// The hull of all step boxes that intersect time t (empty vector if t is not covered).
+  std::vector<Interval> at(double t) const;
+};
+
+struct ValidatedIntegratorSummary {
+  IntegrationStatus status = IntegrationStatus::kCompleted;
+  double t_reached = 0.0;
+  int steps = 0;
+  int rejected_steps = 0;
+  double seconds = 0.0;
+  std::string message;
+  bool ok() const { return status == IntegrationStatus::kCompleted; }
+  std::string brief_report() const;
+};
+
+/// The enclosure of the solution set at one time, in the integrator's representation;
+/// restartable: advance() continues from it (the NMPC keeps one per branch).
+struct SetState {
+  double t = 0.0;
+  std::vector<double> center;       ///< yhat (n)
+  std::vector<double> a;            ///< n x s, row-major: sensitivities to the symbols
+  std::vector<Interval> symbols;    ///< s centred deviation boxes
+  std::vector<int> symbol_param;    ///< parameter index of each symbol, or -1 for an input
+  std::vector<double> b;            ///< n x n basis
+  std::vector<Interval> b_inv;      ///< n x n enclosure of b^-1
+  std::vector<Interval> r;          ///< n remainder box
+  std::vector<Interval> box;        ///< n: the enclosure (intersection of the forms)
+  int input_symbols = 0;
+};
+
+class ValidatedIntegrator {
+ public:
+  /// Throws std::invalid_argument if options.validate() is not empty.
+  ValidatedIntegrator(const OdeModel& model, ValidatedIntegratorOptions options = {});
+  ~ValidatedIntegrator();
+  ValidatedIntegrator(const ValidatedIntegrator&) = delete;
+  ValidatedIntegrator& operator=(const ValidatedIntegrator&) = delete;
+
+  /// The set state for initial box y0 at time t0, with the parameter box `params` (its
+  /// uncertain components become symbols; they must stay the same in later advance() calls).
+  SetState initial(const std::vector<Interval>& y0, const std::vector<Interval>& params,
+                   double t0 = 0.0) const;
+
+  /// Advances `state` over [state.t, t_end] with the input in the box `input` (one value, unknown,
+  /// constant over the interval, independent of earlier intervals). Appends steps to `tube` if
+  /// not null. On failure `state` holds the last validated set.
+  ValidatedIntegratorSummary advance(SetState& state, const std::vector<Interval>& params,
+                                     const std::vector<Interval>& input, double t_end,
+                                     Tube* tube = nullptr);
+
+  /// Piecewise-constant input: inputs[j] holds on [t0 + j*dt, t0 + (j+1)*dt), up to t_end.
+  ValidatedIntegratorSummary integrate(const std::vector<Interval>& y0,
+                                       const std::vector<Interval>& params,
+                                       const std::vector<std::vector<Interval>>& inputs, double dt,
+                                       double t_end, Tube* tube = nullptr);
+
+  const ValidatedIntegratorOptions& options() const { return options_; }
+  const OdeModel& model() const { return model_; }
+
+ private:
+  struct Workspace;
+  const OdeModel& model_;
+  ValidatedIntegratorOptions options_;
+  std::unique_ptr<Workspace> ws_;
+};
+
+}  // namespace vnmpc
