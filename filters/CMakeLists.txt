@@ -1,4 +1,7 @@
-# Zero-phase Butterworth and Parks-McClellan differentiators (issue: recordings and filters).
-add_library(vnmpc_filters INTERFACE)
+# Recordings (strict CSV), zero-phase Butterworth and Parks-McClellan differentiators.
+add_library(vnmpc_filters STATIC
+  csv_table.cpp
+)
 add_library(vnmpc::filters ALIAS vnmpc_filters)
-target_link_libraries(vnmpc_filters INTERFACE vnmpc::model)
+target_include_directories(vnmpc_filters PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vnmpc_filters PUBLIC vnmpc::model)

@@ -7,18 +7,30 @@ namespace vnmpc {
 
 std::string to_string(ExprOp op) {
   switch (op) {
-    case ExprOp::kConst: return "const";
-    case ExprOp::kState: return "state";
-    case ExprOp::kInput: return "input";
-    case ExprOp::kParam: return "param";
-    case ExprOp::kAdd: return "add";
-    case ExprOp::kSub: return "sub";
-    case ExprOp::kMul: return "mul";
-    case ExprOp::kDiv: return "div";
-    case ExprOp::kNeg: return "neg";
-    case ExprOp::kSqr: return "sqr";
-    case ExprOp::kSin: return "sin";
-    case ExprOp::kCos: return "cos";
+    case ExprOp::kConst:
+      return "const";
+    case ExprOp::kState:
+      return "state";
+    case ExprOp::kInput:
+      return "input";
+    case ExprOp::kParam:
+      return "param";
+    case ExprOp::kAdd:
+      return "add";
+    case ExprOp::kSub:
+      return "sub";
+    case ExprOp::kMul:
+      return "mul";
+    case ExprOp::kDiv:
+      return "div";
+    case ExprOp::kNeg:
+      return "neg";
+    case ExprOp::kSqr:
+      return "sqr";
+    case ExprOp::kSin:
+      return "sin";
+    case ExprOp::kCos:
+      return "cos";
   }
   return "?";
 }
@@ -86,7 +98,7 @@ int ExprGraph::unary(ExprOp op, int a) {
 }
 
 int ExprGraph::binary(ExprOp op, int a, int b) {
-  if (op == ExprOp::kMul && a == b) return unary(ExprOp::kSqr, a);  // x*x: tighter as sqr
+  if (op == ExprOp::kMul && a == b) return unary(ExprOp::kSqr, a);           // x*x: tighter as sqr
   if ((op == ExprOp::kAdd || op == ExprOp::kMul) && b < a) std::swap(a, b);  // commutative key
   ExprNode n{op, a, b, 0, {}, true};
   return add(n);
@@ -103,18 +115,42 @@ void ExprGraph::evaluate(const Interval* y, const Interval* u, const Interval* p
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     const ExprNode& n = nodes_[i];
     switch (n.op) {
-      case ExprOp::kConst: v[i] = n.value; break;
-      case ExprOp::kState: v[i] = y[n.index]; break;
-      case ExprOp::kInput: v[i] = u[n.index]; break;
-      case ExprOp::kParam: v[i] = p[n.index]; break;
-      case ExprOp::kAdd: v[i] = v[n.a] + v[n.b]; break;
-      case ExprOp::kSub: v[i] = v[n.a] - v[n.b]; break;
-      case ExprOp::kMul: v[i] = v[n.a] * v[n.b]; break;
-      case ExprOp::kDiv: v[i] = v[n.a] / v[n.b]; break;
-      case ExprOp::kNeg: v[i] = -v[n.a]; break;
-      case ExprOp::kSqr: v[i] = sqr(v[n.a]); break;
-      case ExprOp::kSin: v[i] = sin(v[n.a]); break;
-      case ExprOp::kCos: v[i] = cos(v[n.a]); break;
+      case ExprOp::kConst:
+        v[i] = n.value;
+        break;
+      case ExprOp::kState:
+        v[i] = y[n.index];
+        break;
+      case ExprOp::kInput:
+        v[i] = u[n.index];
+        break;
+      case ExprOp::kParam:
+        v[i] = p[n.index];
+        break;
+      case ExprOp::kAdd:
+        v[i] = v[n.a] + v[n.b];
+        break;
+      case ExprOp::kSub:
+        v[i] = v[n.a] - v[n.b];
+        break;
+      case ExprOp::kMul:
+        v[i] = v[n.a] * v[n.b];
+        break;
+      case ExprOp::kDiv:
+        v[i] = v[n.a] / v[n.b];
+        break;
+      case ExprOp::kNeg:
+        v[i] = -v[n.a];
+        break;
+      case ExprOp::kSqr:
+        v[i] = sqr(v[n.a]);
+        break;
+      case ExprOp::kSin:
+        v[i] = sin(v[n.a]);
+        break;
+      case ExprOp::kCos:
+        v[i] = cos(v[n.a]);
+        break;
     }
   }
 }
@@ -132,10 +168,14 @@ Tracer Tracer::combine(ExprOp op, const Tracer& x, const Tracer& y) {
   ExprGraph* g = x.graph_ ? x.graph_ : y.graph_;
   if (g == nullptr) {  // both constants: fold
     switch (op) {
-      case ExprOp::kAdd: return Tracer(x.constant_ + y.constant_);
-      case ExprOp::kSub: return Tracer(x.constant_ - y.constant_);
-      case ExprOp::kMul: return Tracer(x.constant_ * y.constant_);
-      default: return Tracer(x.constant_ / y.constant_);
+      case ExprOp::kAdd:
+        return Tracer(x.constant_ + y.constant_);
+      case ExprOp::kSub:
+        return Tracer(x.constant_ - y.constant_);
+      case ExprOp::kMul:
+        return Tracer(x.constant_ * y.constant_);
+      default:
+        return Tracer(x.constant_ / y.constant_);
     }
   }
   return Tracer(g, g->binary(op, x.id(*g), y.id(*g)));
@@ -144,10 +184,14 @@ Tracer Tracer::combine(ExprOp op, const Tracer& x, const Tracer& y) {
 Tracer Tracer::apply(ExprOp op) const {
   if (graph_ == nullptr) {
     switch (op) {
-      case ExprOp::kSin: return Tracer(sin(constant_));
-      case ExprOp::kCos: return Tracer(cos(constant_));
-      case ExprOp::kSqr: return Tracer(vnmpc::sqr(constant_));
-      default: return Tracer(-constant_);
+      case ExprOp::kSin:
+        return Tracer(sin(constant_));
+      case ExprOp::kCos:
+        return Tracer(cos(constant_));
+      case ExprOp::kSqr:
+        return Tracer(vnmpc::sqr(constant_));
+      default:
+        return Tracer(-constant_);
     }
   }
   return Tracer(graph_, graph_->unary(op, id_));

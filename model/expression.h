@@ -33,10 +33,10 @@ std::string to_string(ExprOp op);
 
 struct ExprNode {
   ExprOp op = ExprOp::kConst;
-  int a = -1;  ///< first operand (node id)
-  int b = -1;  ///< second operand, or the sin/cos partner
-  int index = 0;  ///< variable index for kState/kInput/kParam
-  Interval value;  ///< the constant for kConst
+  int a = -1;                 ///< first operand (node id)
+  int b = -1;                 ///< second operand, or the sin/cos partner
+  int index = 0;              ///< variable index for kState/kInput/kParam
+  Interval value;             ///< the constant for kConst
   bool time_constant = true;  ///< depends on no state (constant along a trajectory)
 };
 
@@ -76,7 +76,7 @@ class ExprGraph {
 class Tracer {
  public:
   Tracer() = default;
-  Tracer(double v);  // NOLINT: constants in model code
+  Tracer(double v);           // NOLINT: constants in model code
   Tracer(const Interval& v);  // NOLINT
   Tracer(ExprGraph* g, int id) : graph_(g), id_(id) {}
 

@@ -21,9 +21,8 @@ struct FurutaPendulumDynamics {
   }
   static std::vector<Variable> inputs() { return {{"tau", "N*m"}}; }
   static std::vector<Variable> params() {
-    return {{"mu1", "kg*m^2"},     {"mu2", "kg*m^2"},      {"mu3", "kg*m^2"},
-            {"mu4", "kg*m^2"},     {"mug", "kg*m^2/s^2"},  {"fv1", "N*m*s/rad"},
-            {"fv2", "N*m*s/rad"}};
+    return {{"mu1", "kg*m^2"},     {"mu2", "kg*m^2"},    {"mu3", "kg*m^2"},   {"mu4", "kg*m^2"},
+            {"mug", "kg*m^2/s^2"}, {"fv1", "N*m*s/rad"}, {"fv2", "N*m*s/rad"}};
   }
 
   /// M(y3) [dy2; dy4] = [R1; R2], solved by Cramer's rule with the one determinant Delta.

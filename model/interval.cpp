@@ -81,6 +81,56 @@ Interval periodic(const Interval& x, F f, DF df) noexcept {
   return result;
 }
 
+// True if the decimal `text` (already known to parse as v) equals v exactly. Conservative: false
+// when unsure (then the caller encloses v by its neighbours).
+bool decimal_is_exact(const std::string& text, double v) {
+  std::size_t i = 0;
+  if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+  std::string digits;
+  int exponent = 0;
+  bool seen_point = false;
+  for (; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c >= '0' && c <= '9') {
+      if (!(digits.empty() && c == '0')) digits.push_back(c);
+      if (seen_point) --exponent;
+    } else if (c == '.' && !seen_point) {
+      seen_point = true;
+    } else {
+      break;
+    }
+  }
+  if (i < text.size()) {
+    if (text[i] != 'e' && text[i] != 'E') return false;
+    char* end = nullptr;
+    const long e = std::strtol(text.c_str() + i + 1, &end, 10);
+    if (*end != '\0' || e > 400 || e < -400) return false;
+    exponent += static_cast<int>(e);
+  }
+  while (!digits.empty() && digits.back() == '0') {
+    digits.pop_back();
+    ++exponent;
+  }
+  if (digits.empty()) return v == 0.0;
+  if (digits.size() > 18) return false;
+  std::uint64_t m = std::stoull(digits);
+  constexpr std::uint64_t kExact = std::uint64_t{1} << 53;
+  if (exponent >= 0) {
+    for (int k = 0; k < exponent; ++k) {
+      if (m > kExact) return false;
+      m *= 10;
+    }
+    return m <= kExact && static_cast<double>(m) == std::fabs(v);
+  }
+  const int f = -exponent;
+  if (f > 27) return false;
+  std::uint64_t five = 1;
+  for (int k = 0; k < f; ++k) five *= 5;
+  if (m % five != 0) return false;
+  m /= five;
+  return m <= kExact && std::ldexp(static_cast<double>(m), -f) == std::fabs(v);
+}
+
 std::uint64_t power_of_ten(int n) {
   std::uint64_t p = 1;
   for (int i = 0; i < n; ++i) p *= 10;
@@ -108,6 +158,7 @@ Interval Interval::decimal(std::string_view text) {
   if (s.empty() || end != s.c_str() + s.size() || std::isnan(v)) {
     precondition(join("expected a decimal number, got '", s, "'"));
   }
+  if (decimal_is_exact(s, v)) return Interval(v);
   // strtod rounds to nearest, so the real value lies between the neighbours of v.
   return unchecked(internal::next_down(v), internal::next_up(v));
 }

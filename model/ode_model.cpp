@@ -17,8 +17,6 @@ std::unique_ptr<OdeModel> make_model(const std::string& name) {
   return nullptr;
 }
 
-std::vector<std::string> model_names() {
-  return {FurutaPendulumDynamics::kName};
-}
+std::vector<std::string> model_names() { return {FurutaPendulumDynamics::kName}; }
 
 }  // namespace vnmpc

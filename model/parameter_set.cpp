@@ -52,10 +52,11 @@ const Interval& ParameterSet::operator[](const std::string& name) const {
 }
 
 ParameterSet paper_parameters() {
-  const char* table[][3] = {{"mu1", "9.63318e-4", "1.22604e-3"}, {"mu2", "2.19585e-3", "2.79471e-3"},
-                            {"mu3", "7.227e-4", "8.833e-4"},     {"mu4", "1.08271e-3", "1.37799e-3"},
-                            {"mug", "6.24299e-2", "8.44641e-2"}, {"fv1", "0.043012", "0.13002"},
-                            {"fv2", "0.000454", "0.001174"}};
+  const char* table[][3] = {
+      {"mu1", "9.63318e-4", "1.22604e-3"}, {"mu2", "2.19585e-3", "2.79471e-3"},
+      {"mu3", "7.227e-4", "8.833e-4"},     {"mu4", "1.08271e-3", "1.37799e-3"},
+      {"mug", "6.24299e-2", "8.44641e-2"}, {"fv1", "0.043012", "0.13002"},
+      {"fv2", "0.000454", "0.001174"}};
   ParameterSet set;
   set.model = "furuta-pendulum";
   for (const auto& row : table) {
@@ -73,10 +74,12 @@ ParameterSet parse_parameter_set(std::string_view text, const std::string& sourc
   } catch (const nlohmann::json::parse_error& e) {
     const auto [line, column] = line_column(text, e.byte == 0 ? 0 : e.byte - 1);
     std::string what = e.what();
-    if (const auto pos = what.find("parse error"); pos != std::string::npos) what = what.substr(pos);
+    if (const auto pos = what.find("parse error"); pos != std::string::npos)
+      what = what.substr(pos);
     fail(source, line, column, "not valid JSON: " + what);
   }
-  if (!doc.is_object()) fail(source, 1, 1, "expected a JSON object with \"model\" and \"parameters\"");
+  if (!doc.is_object())
+    fail(source, 1, 1, "expected a JSON object with \"model\" and \"parameters\"");
   if (!doc.contains("model") || !doc["model"].is_string()) {
     fail(source, 1, 1, "expected a string member \"model\"");
   }
@@ -121,12 +124,14 @@ ParameterSet parse_parameter_set(std::string_view text, const std::string& sourc
 ParameterSet load_parameter_set(const std::string& spec, const OdeModel& model) {
   if (spec == "paper") {
     if (model.name() != "furuta-pendulum") {
-      throw ParameterFileError("the built-in set 'paper' is for furuta-pendulum, not " + model.name());
+      throw ParameterFileError("the built-in set 'paper' is for furuta-pendulum, not " +
+                               model.name());
     }
     return paper_parameters();
   }
   std::ifstream in(spec, std::ios::binary);
-  if (!in) throw ParameterFileError(spec + ":1:1: cannot open the parameter file (or give 'paper')");
+  if (!in)
+    throw ParameterFileError(spec + ":1:1: cannot open the parameter file (or give 'paper')");
   std::ostringstream text;
   text << in.rdbuf();
   return parse_parameter_set(text.str(), spec, model);

@@ -22,7 +22,9 @@ struct DotAccumulator {
   int terms = 0;
 
   void add(const Interval& x, const Interval& y) { add_bounds(x.lo(), x.hi(), y); }
-  void add(const Interval& x, const Interval& y, double w) { add_bounds(x.lo() * w, x.hi() * w, y); }
+  void add(const Interval& x, const Interval& y, double w) {
+    add_bounds(x.lo() * w, x.hi() * w, y);
+  }
 
   void add_bounds(double xl, double xh, const Interval& y) {
     const double yl = y.lo(), yh = y.hi();
@@ -44,8 +46,10 @@ struct DotAccumulator {
   Interval result() const {
     if (terms == 0) return Interval(0.0);
     const double factor = static_cast<double>(terms + 4) * 0x1p-52;
-    const double tiny = static_cast<double>(2 * terms + 2) * std::numeric_limits<double>::denorm_min();
-    return Interval::unchecked(sub_down(slo, factor * alo + tiny), add_up(shi, factor * ahi + tiny));
+    const double tiny =
+        static_cast<double>(2 * terms + 2) * std::numeric_limits<double>::denorm_min();
+    return Interval::unchecked(sub_down(slo, factor * alo + tiny),
+                               add_up(shi, factor * ahi + tiny));
   }
 };
 
@@ -101,7 +105,9 @@ void TaylorEvaluator::run(const Interval* y0, const Interval* u, const Interval*
     Interval* g = grad_dims ? &grad_[static_cast<std::size_t>(at(i, 0)) * max_grad_] : nullptr;
     int seed = -1;
     switch (n.op) {
-      case ExprOp::kConst: val_[at(i, 0)] = n.value; break;
+      case ExprOp::kConst:
+        val_[at(i, 0)] = n.value;
+        break;
       case ExprOp::kState:
         val_[at(i, 0)] = y0[n.index];
         if (grad_dims) seed = seeds->state[n.index];
@@ -114,7 +120,8 @@ void TaylorEvaluator::run(const Interval* y0, const Interval* u, const Interval*
         val_[at(i, 0)] = p[n.index];
         if (grad_dims) seed = seeds->param[n.index];
         break;
-      default: continue;
+      default:
+        continue;
     }
     if (g) {
       for (int d = 0; d < grad_dims; ++d) g[d] = zero;
@@ -143,7 +150,7 @@ void TaylorEvaluator::run(const Interval* y0, const Interval* u, const Interval*
           n.op == ExprOp::kParam) {
         continue;
       }
-      if (k > 0 && n.time_constant) continue;  // stays zero
+      if (k > 0 && n.time_constant) continue;                                   // stays zero
       if ((n.op == ExprOp::kSin || n.op == ExprOp::kCos) && n.b < i) continue;  // done as a pair
       node_order(i, k);
       if (grad_dims && k < grad_order) node_grad(i, k);
@@ -157,9 +164,15 @@ void TaylorEvaluator::node_order(int i, int k) {
   const Interval* a = &val_[at(n.a, 0)];
   Interval& c = val_[at(i, k)];
   switch (n.op) {
-    case ExprOp::kAdd: c = a[k] + val_[at(n.b, k)]; break;
-    case ExprOp::kSub: c = a[k] - val_[at(n.b, k)]; break;
-    case ExprOp::kNeg: c = -a[k]; break;
+    case ExprOp::kAdd:
+      c = a[k] + val_[at(n.b, k)];
+      break;
+    case ExprOp::kSub:
+      c = a[k] - val_[at(n.b, k)];
+      break;
+    case ExprOp::kNeg:
+      c = -a[k];
+      break;
     case ExprOp::kMul: {
       const Interval* b = &val_[at(n.b, 0)];
       if (nodes[n.a].time_constant) {
@@ -209,7 +222,8 @@ void TaylorEvaluator::node_order(int i, int k) {
       co[k] = -(cc / kd);
       break;
     }
-    default: break;
+    default:
+      break;
   }
 }
 
@@ -243,7 +257,8 @@ void TaylorEvaluator::node_grad(int i, int k) {
       for (int d = 0; d < G; ++d) gc[d] = -ga[d];
       return;
     }
-    default: break;
+    default:
+      break;
   }
   // The terms of each recurrence, as (x, y, weight) triples fed to `emit`.
   auto terms = [&](auto&& emit) {
@@ -284,8 +299,10 @@ void TaylorEvaluator::node_grad(int i, int k) {
         break;
       }
       case ExprOp::kSin:
-      case ExprOp::kCos: break;  // handled below (two outputs)
-      default: break;
+      case ExprOp::kCos:
+        break;  // handled below (two outputs)
+      default:
+        break;
     }
   };
   if (n.op == ExprOp::kSin || n.op == ExprOp::kCos) {
@@ -322,8 +339,9 @@ void TaylorEvaluator::node_grad(int i, int k) {
     };
     bool ok = !exact;
     if (ok) {
-      sincos_terms([&](int d, const Interval& x, const Interval& y, double w) { acc[d].add(x, y, w); },
-                   [&](int d, const Interval& x, const Interval& y, double w) { acc_c[d].add(x, y, w); });
+      sincos_terms(
+          [&](int d, const Interval& x, const Interval& y, double w) { acc[d].add(x, y, w); },
+          [&](int d, const Interval& x, const Interval& y, double w) { acc_c[d].add(x, y, w); });
       for (int d = 0; d < G && ok; ++d) ok = acc[d].finite() && acc_c[d].finite();
     }
     const double kd = static_cast<double>(k);
@@ -338,8 +356,9 @@ void TaylorEvaluator::node_grad(int i, int k) {
       gs[d] = Interval(0.0);
       gco[d] = Interval(0.0);
     }
-    sincos_terms([&](int d, const Interval& x, const Interval& y, double w) { gs[d] += x * w * y; },
-                 [&](int d, const Interval& x, const Interval& y, double w) { gco[d] += x * w * y; });
+    sincos_terms(
+        [&](int d, const Interval& x, const Interval& y, double w) { gs[d] += x * w * y; },
+        [&](int d, const Interval& x, const Interval& y, double w) { gco[d] += x * w * y; });
     for (int d = 0; d < G; ++d) {
       gs[d] = gs[d] / kd;
       gco[d] = -(gco[d] / kd);

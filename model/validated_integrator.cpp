@@ -28,10 +28,14 @@ std::string ValidatedIntegratorOptions::validate() const {
 
 std::string to_string(IntegrationStatus status) {
   switch (status) {
-    case IntegrationStatus::kCompleted: return "completed";
-    case IntegrationStatus::kStepSizeUnderflow: return "step-size-underflow";
-    case IntegrationStatus::kBlowUp: return "blow-up";
-    case IntegrationStatus::kMaxSteps: return "max-steps";
+    case IntegrationStatus::kCompleted:
+      return "completed";
+    case IntegrationStatus::kStepSizeUnderflow:
+      return "step-size-underflow";
+    case IntegrationStatus::kBlowUp:
+      return "blow-up";
+    case IntegrationStatus::kMaxSteps:
+      return "max-steps";
   }
   return "?";
 }
@@ -90,9 +94,9 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
                                       const std::vector<Interval>& params, double t0) const {
   const int n = model_.n_states();
   if (static_cast<int>(y0.size()) != n || static_cast<int>(params.size()) != model_.n_params()) {
-    throw std::invalid_argument("expected " + std::to_string(n) + " states and " +
-                                std::to_string(model_.n_params()) + " parameters, got " +
-                                std::to_string(y0.size()) + " and " + std::to_string(params.size()));
+    throw std::invalid_argument(
+        "expected " + std::to_string(n) + " states and " + std::to_string(model_.n_params()) +
+        " parameters, got " + std::to_string(y0.size()) + " and " + std::to_string(params.size()));
   }
   SetState s;
   s.t = t0;
@@ -100,7 +104,8 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
   s.r.resize(n);
   s.box = y0;
   for (int i = 0; i < n; ++i) {
-    if (y0[i].is_empty() || !y0[i].is_bounded()) throw std::invalid_argument("expected a bounded initial box");
+    if (y0[i].is_empty() || !y0[i].is_bounded())
+      throw std::invalid_argument("expected a bounded initial box");
     s.center[i] = y0[i].mid();
     s.r[i] = y0[i] - s.center[i];
   }
@@ -111,7 +116,8 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
     s.b_inv[i * n + i] = Interval(1.0);
   }
   for (int j = 0; j < model_.n_params(); ++j) {
-    if (params[j].is_empty() || !params[j].is_bounded()) throw std::invalid_argument("expected bounded parameters");
+    if (params[j].is_empty() || !params[j].is_bounded())
+      throw std::invalid_argument("expected bounded parameters");
     if (params[j].is_point()) continue;
     s.symbols.push_back(params[j] - params[j].mid());
     s.symbol_param.push_back(j);
@@ -163,7 +169,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     summary.status = status;
     summary.message = std::move(message);
     summary.t_reached = st.t;
-    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return summary;
   };
 
@@ -171,7 +178,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   std::vector<Interval> p_hat(np), u_hat(m);
   for (int j = 0; j < np; ++j) p_hat[j] = Interval(params[j].mid());
   for (int l = 0; l < m; ++l) {
-    if (input[l].is_empty() || !input[l].is_bounded()) throw std::invalid_argument("expected bounded inputs");
+    if (input[l].is_empty() || !input[l].is_bounded())
+      throw std::invalid_argument("expected bounded inputs");
     u_hat[l] = Interval(input[l].mid());
   }
   std::vector<int> input_symbol(m, -1);
@@ -190,7 +198,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       if (oldest >= 0) {
         for (int i = 0; i < n; ++i) {
           Interval add(0.0);
-          for (int q = 0; q < n; ++q) add += st.b_inv[i * n + q] * (st.symbols[oldest] * st.a[q * s_count + oldest]);
+          for (int q = 0; q < n; ++q)
+            add += st.b_inv[i * n + q] * (st.symbols[oldest] * st.a[q * s_count + oldest]);
           st.r[i] += add;
         }
         std::vector<double> a2(static_cast<std::size_t>(n) * (s_count - 1));
@@ -250,7 +259,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   double h_prev = options_.max_step;
   double rem_coef_width = 0.0, rem_tol = 1.0;  // the limiting remainder of the last step
   while (st.t < t_end) {
-    if (summary.steps >= options_.max_steps) return finish(IntegrationStatus::kMaxSteps, "max_steps reached");
+    if (summary.steps >= options_.max_steps)
+      return finish(IntegrationStatus::kMaxSteps, "max_steps reached");
     const double remaining = t_end - st.t;
     for (int i = 0; i < n; ++i) {
       yc[i] = Interval(st.center[i]);
@@ -267,7 +277,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       if (c2 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c2, 1.0 / (K - 1)));
     }
     // The remainder over the a-priori enclosure is what limits h: predict it from the last step.
-    if (rem_coef_width > 0.0) h = std::min(h, 0.9 * std::pow(rem_tol / rem_coef_width, 1.0 / (K + 1)));
+    if (rem_coef_width > 0.0)
+      h = std::min(h, 0.9 * std::pow(rem_tol / rem_coef_width, 1.0 / (K + 1)));
     h = std::max(h, std::min(options_.min_step, remaining));
     // Taylor coefficients over the whole set, with gradients (independent of h).
     const int KJ = std::min(options_.jacobian_order, K);
@@ -304,7 +315,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         // another component's scale), plus a floor for components that do not move yet.
         for (int i = 0; i < n; ++i) {
           const double spread = std::max(0.0, ytilde[i].width() - boxh[i].width());
-          const double grow = 0.25 * spread + 1e-12 * boxh[i].width() + 1e-15 * boxh[i].mag() + 1e-300;
+          const double grow =
+              0.25 * spread + 1e-12 * boxh[i].width() + 1e-15 * boxh[i].mag() + 1e-300;
           ytilde[i] += symmetric(grow);
         }
         ws_->rem.run(ytilde.data(), input.data(), params.data(), q);
@@ -470,11 +482,26 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       }
       dir[i] = d_i;
       const Interval both = intersect(rep[i], dir[i]);
-      if (both.is_empty() || !both.is_bounded() || both.width() > options_.blow_up_width) bad = true;
+      if (both.is_empty() || !both.is_bounded() || both.width() > options_.blow_up_width)
+        bad = true;
       next[i] = both;
     }
     if (bad) {
       return finish(IntegrationStatus::kBlowUp, "the enclosure became unbounded or too wide");
+    }
+    // Contract r with the box: every solution has y = yhat' + A' d + Q r with y in the box, so
+    // its r lies in Q^-1 (box - yhat' - A' D). This keeps r from running away when the box
+    // (the direct form) is the tighter enclosure.
+    for (int i = 0; i < n; ++i) {
+      Interval dev = next[i] - center_new[i];
+      for (int c = 0; c < S; ++c) dev -= st.symbols[c] * anew[i * S + c];
+      e[i] = dev;  // reuse as scratch
+    }
+    for (int i = 0; i < n; ++i) {
+      Interval acc(0.0);
+      for (int l = 0; l < n; ++l) acc += qinv[i * n + l] * e[l];
+      const Interval both = intersect(rnew[i], acc);
+      if (!both.is_empty()) rnew[i] = both;
     }
 
     // The box for all t in the step: Taylor polynomial in [0, h] over the set plus remainder.

@@ -93,14 +93,14 @@ struct ValidatedIntegratorSummary {
 /// restartable: advance() continues from it (the NMPC keeps one per branch).
 struct SetState {
   double t = 0.0;
-  std::vector<double> center;       ///< yhat (n)
-  std::vector<double> a;            ///< n x s, row-major: sensitivities to the symbols
-  std::vector<Interval> symbols;    ///< s centred deviation boxes
-  std::vector<int> symbol_param;    ///< parameter index of each symbol, or -1 for an input
-  std::vector<double> b;            ///< n x n basis
-  std::vector<Interval> b_inv;      ///< n x n enclosure of b^-1
-  std::vector<Interval> r;          ///< n remainder box
-  std::vector<Interval> box;        ///< n: the enclosure (intersection of the forms)
+  std::vector<double> center;     ///< yhat (n)
+  std::vector<double> a;          ///< n x s, row-major: sensitivities to the symbols
+  std::vector<Interval> symbols;  ///< s centred deviation boxes
+  std::vector<int> symbol_param;  ///< parameter index of each symbol, or -1 for an input
+  std::vector<double> b;          ///< n x n basis
+  std::vector<Interval> b_inv;    ///< n x n enclosure of b^-1
+  std::vector<Interval> r;        ///< n remainder box
+  std::vector<Interval> box;      ///< n: the enclosure (intersection of the forms)
   int input_symbols = 0;
 };
 

@@ -1,6 +1,7 @@
 # Reports (Markdown/CSV/JSON tables, PNG plots) and the vnmpc command-line program.
 add_library(vnmpc_reports STATIC
   output_files.cpp
+  tables.cpp
 )
 add_library(vnmpc::reports ALIAS vnmpc_reports)
 target_include_directories(vnmpc_reports PUBLIC ${PROJECT_SOURCE_DIR})
@@ -11,7 +12,9 @@ add_executable(vnmpc
   cli/main.cpp
   cli/cli_common.cpp
   cli/cmd_demo.cpp
+  cli/cmd_simulate.cpp
+  cli/cmd_bench.cpp
 )
 target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"
   VNMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(vnmpc PRIVATE vnmpc::reports CLI11::CLI11)
+target_link_libraries(vnmpc PRIVATE vnmpc::reports CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -21,6 +21,7 @@ bool same_file(const fs::path& a, const fs::path& b) {
 
 void OutputSet::add(const fs::path& path, std::string content) {
   for (const auto& input : inputs_) {
+    if (input.empty()) continue;
     if (same_file(path, input)) {
       throw std::invalid_argument("refusing to overwrite the input file " + input.string() +
                                   " with an output; choose another --out");

@@ -14,6 +14,15 @@ function(vnmpc_test name)
 endfunction()
 
 vnmpc_test(interval_test SOURCES model/interval_test.cpp LIBS vnmpc::model)
+vnmpc_test(taylor_evaluator_test SOURCES model/taylor_evaluator_test.cpp LIBS vnmpc::model)
+vnmpc_test(parameter_set_test SOURCES model/parameter_set_test.cpp LIBS vnmpc::model)
+vnmpc_test(csv_table_test SOURCES filters/csv_table_test.cpp LIBS vnmpc::filters)
+
+# The soundness test prints its sample counts; it is one ctest entry so the figures stay together.
+add_executable(validated_integrator_test model/validated_integrator_test.cpp)
+target_link_libraries(validated_integrator_test PRIVATE vnmpc::model GTest::gtest GTest::gtest_main)
+add_test(NAME validated_integrator COMMAND validated_integrator_test)
+set_tests_properties(validated_integrator PROPERTIES LABELS soundness TIMEOUT 1200)
 
 # The MPFI oracle test, twice: against the library at -O3 (the normal build) and against a copy
 # of the interval sources compiled at -O0, so correctness cannot depend on optimisation.

@@ -1,6 +1,7 @@
 #include "reports/cli/cli_common.h"
 
 #include <iostream>
+#include <stdexcept>
 
 namespace vnmpc::cli {
 
@@ -13,5 +14,41 @@ void status(const std::string& line) {
 }
 
 void set_quiet(bool quiet) { g_quiet = quiet; }
+
+std::vector<Interval> parse_box(const std::string& text, std::size_t count,
+                                const std::string& flag) {
+  std::vector<Interval> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    const std::string part =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::size_t colon = part.find(':');
+    try {
+      if (colon == std::string::npos) {
+        out.push_back(Interval::decimal(part));
+      } else {
+        const Interval lo = Interval::decimal(part.substr(0, colon));
+        const Interval hi = Interval::decimal(part.substr(colon + 1));
+        if (lo.lo() > hi.hi()) {
+          throw UsageError(flag + ": component " + std::to_string(out.size() + 1) +
+                           " has lo > hi ('" + part + "')");
+        }
+        out.push_back(hull(lo, hi));
+      }
+    } catch (const std::invalid_argument&) {
+      throw UsageError(flag + ": component " + std::to_string(out.size() + 1) +
+                       ": expected a number or lo:hi, got '" + part + "'");
+    }
+    if (!out.back().is_bounded()) throw UsageError(flag + ": components must be finite");
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (out.size() != count) {
+    throw UsageError(flag + ": expected " + std::to_string(count) +
+                     " comma-separated components, got " + std::to_string(out.size()));
+  }
+  return out;
+}
 
 }  // namespace vnmpc::cli

@@ -4,8 +4,11 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "model/interval.h"
 
 namespace vnmpc::cli {
 
@@ -29,6 +32,13 @@ struct Subcommand {
 };
 
 Subcommand add_demo(CLI::App& root);
+Subcommand add_simulate(CLI::App& root);
+Subcommand add_bench(CLI::App& root);
+
+/// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
+/// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.
+std::vector<vnmpc::Interval> parse_box(const std::string& text, std::size_t count,
+                                       const std::string& flag);
 
 /// A progress or status line on standard error (suppressed by --quiet).
 void status(const std::string& line);

@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   std::vector<Subcommand> commands;
   try {
     commands.push_back(add_demo(app));
+    commands.push_back(add_simulate(app));
+    commands.push_back(add_bench(app));
   } catch (const std::exception& e) {
     std::cerr << "vnmpc: internal error while setting up: " << e.what() << '\n';
     return 1;

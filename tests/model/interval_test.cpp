@@ -54,6 +54,12 @@ TEST(Interval, DecimalConstantsAreEnclosedNotRounded) {
   EXPECT_LT(tenth.lo(), tenth.hi());
   EXPECT_TRUE(tenth.contains(0.1));
   EXPECT_THROW(Interval::decimal("0.1x"), std::invalid_argument);
+  EXPECT_TRUE(Interval::decimal("0").is_point());
+  EXPECT_TRUE(Interval::decimal("-2.5e1").is_point());
+  EXPECT_EQ(Interval::decimal("0.125"), Interval(0.125));
+  EXPECT_EQ(Interval::decimal("1.5E-3").lo() < Interval::decimal("1.5E-3").hi(), true);
+  EXPECT_TRUE(Interval::decimal("1.5E-3").contains(1.5e-3));
+  EXPECT_TRUE(Interval::decimal("100.000").is_point());
   EXPECT_THROW(Interval::decimal(""), std::invalid_argument);
   const Interval three_tenths = tenth + tenth + tenth;
   EXPECT_TRUE(three_tenths.contains(0.3));

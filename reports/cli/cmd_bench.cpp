@@ -1,0 +1,153 @@
+// vnmpc bench: the peer benchmark problems B1-B4 of SPEC §8, timings and widths.
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "model/benchmark_problems.h"
+#include "model/furuta_pendulum.h"
+#include "reports/cli/cli_common.h"
+#include "reports/tables.h"
+
+namespace vnmpc::cli {
+
+namespace {
+
+struct BenchOptions {
+  bool json = false;
+  std::vector<std::string> only;
+  double min_seconds = 1.0;
+  int max_runs = 21;
+  ValidatedIntegratorOptions integrator;
+};
+
+// Peers' figures from shared/BENCHMARKS.md (seconds; widths of y1..y4 or y3; lower bounds).
+struct Peer {
+  std::string best;  // best peer and its figure, as text
+  double best_seconds = 0.0;
+  std::vector<double> lower_bound;  // lower bounds of the true widths y1..y4 at the end
+};
+
+std::map<std::string, Peer> peers() {
+  return {
+      {"B1", {"none finishes (CAPD gives up at 0.138 s)", 0.0, {}}},
+      {"B1p", {"CAPD 0.30 s, w(y3,4s)=1.3e-11; kv 5.0 s, 5.2e-14", 0.30, {}}},
+      {"B2", {"none finishes (CAPD gives up at 0.0107 s)", 0.0, {1.15, 122, 0.97, 110}}},
+      {"B3",
+       {"CAPD 29.6 ms, w=0.46,5.92,0.61,16.0; kv w(y3)=0.32", 0.0296, {0.39, 2.78, 0.20, 0.84}}},
+      {"B3i", {"no peer runs it", 0.0, {0.39, 2.80, 0.20, 2.37}}},
+      {"B4", {"none finishes (CAPD gives up at 0.05 s)", 0.0, {0.64, 5.05, 0.75, 8.03}}},
+  };
+}
+
+int run_bench(const BenchOptions& o) {
+  FurutaPendulum model;
+  const auto peer = peers();
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& problem : benchmark_problems()) {
+    if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), problem.name) == o.only.end()) {
+      continue;
+    }
+    status("bench: " + problem.name + " (" + problem.description + ") ...");
+    std::vector<double> times;
+    BenchmarkRun run;
+    double total = 0.0;
+    do {
+      run = run_benchmark(problem, model, o.integrator);
+      times.push_back(run.summary.seconds);
+      total += run.summary.seconds;
+    } while (total < o.min_seconds && static_cast<int>(times.size()) < o.max_runs);
+    std::sort(times.begin(), times.end());
+    const double median = times[times.size() / 2];
+    const bool completed = run.summary.ok();
+    std::vector<double> w;
+    for (const auto& b : run.end) w.push_back(b.width());
+    if (o.json) {
+      nlohmann::json j;
+      j["problem"] = problem.name;
+      j["seconds"] = median;
+      j["runs"] = times.size();
+      j["completed"] = completed;
+      j["t_reached"] = run.summary.t_reached;
+      j["steps"] = run.summary.steps;
+      j["width"] = {{"y1", w[0]}, {"y2", w[1]}, {"y3", w[2]}, {"y4", w[3]}};
+      if (!problem.report_times.empty()) {
+        nlohmann::json at = nlohmann::json::object();
+        for (std::size_t i = 0; i < run.at_report.size(); ++i) {
+          std::ostringstream key;
+          key << problem.report_times[i];
+          at[key.str()] = run.at_report[i][2].width();
+        }
+        j["width_y3_at"] = at;
+      }
+      if (!completed) j["message"] = run.summary.message;
+      std::cout << j.dump() << '\n';
+    }
+    std::string widths;
+    for (std::size_t i = 0; i < w.size(); ++i) widths += (i ? ", " : "") + reports::fmt(w[i], 3);
+    std::string y3_at;
+    for (std::size_t i = 0; i < run.at_report.size(); ++i) {
+      y3_at += (i ? ", " : "") + reports::fmt(problem.report_times[i], 3) +
+               "s:" + reports::fmt(run.at_report[i][2].width(), 2);
+    }
+    const Peer& p = peer.at(problem.name);
+    std::string ratio = "-";
+    if (completed && p.best_seconds > 0.0)
+      ratio = reports::fmt(p.best_seconds / median, 3) + "x faster";
+    std::string vs_bound = "-";
+    if (completed && !p.lower_bound.empty()) {
+      vs_bound.clear();
+      for (std::size_t i = 0; i < w.size(); ++i)
+        vs_bound += (i ? ", " : "") + reports::fmt(w[i] / p.lower_bound[i], 3);
+    }
+    rows.push_back({problem.name, completed ? "yes" : "no (" + run.summary.message + ")",
+                    reports::fmt(run.summary.t_reached, 4), reports::fmt(median * 1e3, 4),
+                    std::to_string(run.summary.steps), widths, y3_at.empty() ? "-" : y3_at,
+                    vs_bound, p.best, ratio});
+  }
+  if (!o.json) {
+    std::cout << reports::markdown_table(
+        {"problem", "completed", "t reached (s)", "median ms", "steps", "end widths y1..y4",
+         "w(y3) at", "width / lower bound", "best peer (BENCHMARKS.md)", "speed vs best peer"},
+        rows);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Subcommand add_bench(CLI::App& root) {
+  auto o = std::make_shared<BenchOptions>();
+  CLI::App* app =
+      root.add_subcommand("bench", "Peer benchmark problems B1-B4 (SPEC §8): timings and widths");
+  app->add_flag("--json", o->json, "One JSON object per problem and line instead of the table");
+  app->add_option("--only", o->only, "Run only these problems (B1 B1p B2 B3 B3i B4)");
+  app->add_option("--min-seconds", o->min_seconds,
+                  "Repeat each problem until this much time, for the median")
+      ->capture_default_str();
+  app->add_option("--order", o->integrator.order, "Taylor order")->capture_default_str();
+  app->add_option("--jacobian-order", o->integrator.jacobian_order, "Order of the Jacobian part")
+      ->capture_default_str();
+  app->add_option("--abs-tol", o->integrator.abs_tol, "Local error target per step")
+      ->capture_default_str();
+  app->add_option("--rel-tol", o->integrator.rel_tol, "Local error target relative to width")
+      ->capture_default_str();
+  return {
+      app, [o] {
+        if (const std::string why = o->integrator.validate(); !why.empty()) throw UsageError(why);
+        for (const auto& name : o->only) {
+          const auto all = benchmark_problems();
+          if (std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; })) {
+            throw UsageError("--only: unknown problem '" + name + "' (B1 B1p B2 B3 B3i B4)");
+          }
+        }
+        return run_bench(*o);
+      }};
+}
+
+}  // namespace vnmpc::cli

@@ -1,0 +1,131 @@
+// vnmpc simulate: a validated tube of the uncertain model (SPEC §7).
+
+#include <algorithm>
+#include <memory>
+#include <sstream>
+
+#include "filters/csv_table.h"
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+#include "model/validated_integrator.h"
+#include "reports/cli/cli_common.h"
+#include "reports/output_files.h"
+#include "reports/tables.h"
+
+namespace vnmpc::cli {
+
+namespace {
+
+struct SimulateOptions {
+  std::string params = "paper";
+  std::string y0;
+  std::string tau;
+  std::string input;
+  double input_uncertainty = 0.0;
+  double t_end = 0.0;
+  double control_step = 0.0;
+  std::string out;
+  ValidatedIntegratorOptions integrator;
+};
+
+int run_simulate(const SimulateOptions& o) {
+  FurutaPendulum model;
+  const ParameterSet params = load_parameter_set(o.params, model);
+  const std::vector<Interval> y0 = parse_box(o.y0, model.n_states(), "--y0");
+  if (!(o.t_end > 0.0)) throw UsageError("--t-end: expected a positive end time in seconds");
+  if (o.tau.empty() == o.input.empty()) throw UsageError("give exactly one of --tau and --input");
+  if (const std::string why = o.integrator.validate(); !why.empty()) throw UsageError(why);
+
+  // The input as segments [t_j, t_{j+1}) with one unknown value each in its box.
+  std::vector<double> seg_end;
+  std::vector<std::vector<Interval>> seg_input;
+  if (!o.tau.empty()) {
+    const std::vector<Interval> u = parse_box(o.tau, model.n_inputs(), "--tau");
+    if (o.control_step > 0.0) {
+      for (int j = 1; static_cast<double>(j - 1) * o.control_step < o.t_end; ++j) {
+        seg_end.push_back(std::min(o.t_end, static_cast<double>(j) * o.control_step));
+        seg_input.push_back(u);
+      }
+    } else {
+      seg_end.push_back(o.t_end);
+      seg_input.push_back(u);
+    }
+  } else {
+    const CsvTable rec = read_csv(o.input);
+    const int ct = rec.require("t");
+    const int cu = rec.require(model.inputs()[0].name);
+    for (std::size_t i = 0; i < rec.rows.size(); ++i) {
+      const double t = rec.rows[i][ct];
+      if (i > 0 && !(t > rec.rows[i - 1][ct])) {
+        throw CsvError(rec.source + ":" + std::to_string(rec.lines[i]) + ":1: time not increasing");
+      }
+      if (i == 0 && t != 0.0) {
+        throw CsvError(rec.source + ":" + std::to_string(rec.lines[i]) +
+                       ":1: expected the input to start at t = 0");
+      }
+      const double next = i + 1 < rec.rows.size() ? rec.rows[i + 1][ct] : o.t_end;
+      if (t >= o.t_end) break;
+      const double v = rec.rows[i][cu];
+      seg_end.push_back(std::min(next, o.t_end));
+      seg_input.push_back({Interval(v - o.input_uncertainty, v + o.input_uncertainty)});
+    }
+  }
+
+  ValidatedIntegrator integrator(model, o.integrator);
+  SetState state = integrator.initial(y0, params.values);
+  Tube tube;
+  ValidatedIntegratorSummary total;
+  status("simulate: " + std::to_string(seg_end.size()) +
+         " input segment(s) to t = " + reports::fmt(o.t_end, 6) + " s");
+  for (std::size_t j = 0; j < seg_end.size(); ++j) {
+    const ValidatedIntegratorSummary s =
+        integrator.advance(state, params.values, seg_input[j], seg_end[j], &tube);
+    total.steps += s.steps;
+    total.seconds += s.seconds;
+    if (!s.ok()) {
+      total = s;
+      break;
+    }
+  }
+  reports::OutputSet out({o.input, o.params});
+  out.add(o.out, reports::tube_csv(model, tube));
+  out.commit();
+  std::ostringstream msg;
+  msg << "simulate: " << tube.steps.size() << " steps, t reached " << state.t << " s; end widths";
+  for (const auto& b : state.box) msg << ' ' << reports::fmt(b.width(), 3);
+  status(msg.str());
+  if (!total.ok()) {
+    throw CannotDo("validation failed: " + total.brief_report() +
+                   "; the tube so far (sound) is in " + o.out);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Subcommand add_simulate(CLI::App& root) {
+  auto o = std::make_shared<SimulateOptions>();
+  CLI::App* app = root.add_subcommand("simulate", "Validated tube of the uncertain pendulum model");
+  app->add_option("--params", o->params, "Parameter set: JSON file or 'paper'")
+      ->capture_default_str();
+  app->add_option("--y0", o->y0, "Initial box: 4 components, each v or lo:hi (rad, rad/s)")
+      ->required();
+  app->add_option("--tau", o->tau, "Input torque box (N*m): v or lo:hi");
+  app->add_option("--input", o->input, "Recorded piecewise-constant input: CSV with columns t,tau");
+  app->add_option("--input-uncertainty", o->input_uncertainty,
+                  "Half-width added to recorded inputs (N*m)")
+      ->capture_default_str();
+  app->add_option("--control-step", o->control_step,
+                  "With --tau: the input takes its own unknown value in the box on each step of "
+                  "this length (s)");
+  app->add_option("--t-end", o->t_end, "End time (s)")->required();
+  app->add_option("--out", o->out, "Output TUBE.csv")->required();
+  app->add_option("--order", o->integrator.order, "Taylor order")->capture_default_str();
+  app->add_option("--abs-tol", o->integrator.abs_tol, "Local error target per step")
+      ->capture_default_str();
+  app->add_option("--rel-tol", o->integrator.rel_tol, "Local error target relative to width")
+      ->capture_default_str();
+  return {app, [o] { return run_simulate(*o); }};
+}
+
+}  // namespace vnmpc::cli

@@ -1,0 +1,23 @@
+# Sourced by cli_contract.sh: vnmpc simulate and vnmpc bench.
+expect 0 "simulate B1p-like" -- "$vnmpc" -q simulate --params paper --y0 0,0,-1.7453:-1.7443,0 --tau 0 --t-end 0.05 --out "$tmp/tube.csv"
+head -1 "$tmp/tube.csv" | grep -qx "t_lo,t_hi,y1_lo,y1_hi,y2_lo,y2_hi,y3_lo,y3_hi,y4_lo,y4_hi" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: TUBE.csv header"; }
+[ "$(wc -l <"$tmp/tube.csv")" -gt 2 ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: TUBE.csv rows"; }
+expect 2 "simulate bad y0" -- "$vnmpc" simulate --y0 0,0,x,0 --tau 0 --t-end 1 --out "$tmp/bad.csv"
+expect_one_line "simulate bad y0"
+[ ! -e "$tmp/bad.csv" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: bad input wrote output"; }
+expect 2 "simulate wrong count" -- "$vnmpc" simulate --y0 0,0,0 --tau 0 --t-end 1 --out "$tmp/bad.csv"
+expect_one_line "simulate wrong count"
+expect 2 "simulate missing params file" -- "$vnmpc" simulate --params "$tmp/none.json" --y0 0,0,0,0 --tau 0 --t-end 1 --out "$tmp/bad.csv"
+grep -q "none.json:1:1:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: params error names file:line:col"; }
+printf 't,tau\n0,0.1\n0.01,abc\n' >"$tmp/in.csv"
+expect 2 "simulate bad input csv" -- "$vnmpc" simulate --y0 0,0,0,0 --input "$tmp/in.csv" --t-end 0.02 --out "$tmp/bad.csv"
+grep -q "in.csv:3:6:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: csv error names file:line:col"; }
+printf 't,tau\n0,0.1\n0.01,0.2\n' >"$tmp/in.csv"
+expect 0 "simulate recorded input" -- "$vnmpc" -q simulate --params paper --y0 0,0,0,0 --input "$tmp/in.csv" --t-end 0.02 --out "$tmp/tube2.csv"
+expect 2 "simulate refuses to overwrite its input" -- "$vnmpc" -q simulate --params paper --y0 0,0,0,0 --input "$tmp/in.csv" --t-end 0.02 --out "$tmp/in.csv"
+grep -q "^t,tau" "$tmp/in.csv" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: input was overwritten"; }
+expect 1 "simulate that cannot be validated" -- "$vnmpc" -q simulate --params paper --y0 0,0,0,0 --tau -8.05:8.05 --t-end 0.1 --out "$tmp/tube3.csv"
+grep -q "validation failed" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: exit 1 says why"; }
+expect 2 "bench unknown problem" -- "$vnmpc" bench --only B9
+expect 0 "bench json" -- "$vnmpc" -q bench --json --only B3 --min-seconds 0
+grep -q '"problem":"B3"' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: bench --json line"; }

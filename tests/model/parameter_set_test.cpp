@@ -1,0 +1,68 @@
+#include "model/parameter_set.h"
+
+#include <gtest/gtest.h>
+
+#include "model/furuta_pendulum.h"
+
+namespace vnmpc {
+namespace {
+
+const char* kGood = R"({"model": "furuta-pendulum", "parameters": {
+  "mu1": [9e-4, 1e-3], "mu2": [2e-3, 3e-3], "mu3": [7e-4, 8e-4], "mu4": [1e-3, 1.1e-3],
+  "mug": [0.06, 0.07], "fv1": [0.05, 0.06], "fv2": [0.0005, 0.0006]}})";
+
+std::string error_of(const std::string& text) {
+  FurutaPendulum m;
+  try {
+    parse_parameter_set(text, "p.json", m);
+  } catch (const ParameterFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ParameterSet, PaperSetEnclosesTable1) {
+  const ParameterSet p = paper_parameters();
+  ASSERT_EQ(p.values.size(), 7u);
+  EXPECT_TRUE(p["mu1"].contains(9.63318e-4));
+  EXPECT_TRUE(p["mu1"].contains(1.22604e-3));
+  EXPECT_LE(p["fv2"].lo(), 0.000454);
+  EXPECT_GE(p["fv2"].hi(), 0.001174);
+  EXPECT_TRUE(p.midpoint()["mug"].is_point());
+}
+
+TEST(ParameterSet, ParsesTheSpecFormatAndRoundTrips) {
+  FurutaPendulum m;
+  const ParameterSet p = parse_parameter_set(kGood, "p.json", m);
+  EXPECT_EQ(p["mug"], Interval(0.06, 0.07));
+  const ParameterSet again = parse_parameter_set(to_json(p), "again.json", m);
+  for (std::size_t i = 0; i < p.values.size(); ++i)
+    EXPECT_TRUE(p.values[i].subset(again.values[i]));
+}
+
+TEST(ParameterSet, BadFilesNameFileLineAndColumn) {
+  EXPECT_EQ(
+      error_of("{\"model\": \"furuta-pendulum\",\n \"parameters\": {\"mu1\": [1, }").substr(0, 9),
+      "p.json:2:");
+  EXPECT_NE(error_of("[]").find("p.json:1:1: expected a JSON object"), std::string::npos);
+  EXPECT_NE(error_of(R"({"model": "other", "parameters": {}})")
+                .find("expected model \"furuta-pendulum\""),
+            std::string::npos);
+  std::string missing = kGood;
+  missing.replace(missing.find("\"fv2\""), 5, "\"fv9\"");
+  EXPECT_NE(error_of(missing).find("missing parameter \"fv2\""), std::string::npos);
+  std::string reversed = kGood;
+  reversed.replace(reversed.find("[0.06, 0.07]"), 12, "[0.07, 0.06]");
+  const std::string e = error_of(reversed);
+  EXPECT_NE(e.find("lo <= hi for \"mug\""), std::string::npos) << e;
+  EXPECT_EQ(e.substr(0, 9), "p.json:3:") << e;
+}
+
+TEST(ParameterSet, LoadNamesMissingFiles) {
+  FurutaPendulum m;
+  EXPECT_THROW(load_parameter_set("/nonexistent/p.json", m), ParameterFileError);
+  EXPECT_EQ(load_parameter_set("paper", m).values.size(), 7u);
+}
+
+}  // namespace
+}  // namespace vnmpc

@@ -1,0 +1,259 @@
+// Soundness and genericity of the validated integrator.
+//
+// Soundness: trajectories sampled in the boxes (initial state, parameters, per-segment inputs,
+// corners included) are integrated by a non-validated reference (Boost.Odeint dopri5 at 1e-12);
+// each must lie in the tube's end box at every segment end and in the step box at random times
+// inside steps. The reference's own error is allowed for by a margin of 1e-8 (absolute) plus
+// 1e-8 relative, far below the widths of the wide cases.
+
+#include "model/validated_integrator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "model/benchmark_problems.h"
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+#include "model/point_integrator.h"
+
+namespace vnmpc {
+namespace {
+
+constexpr double kMargin = 1e-8;
+
+struct Case {
+  std::string name;
+  std::vector<Interval> y0, params;
+  std::vector<std::vector<Interval>> inputs;  // per segment
+  double dt;
+  double t_end;
+  int samples;
+};
+
+double sample(std::mt19937_64& rng, const Interval& x, int mode) {
+  if (x.is_point()) return x.lo();
+  if (mode == 0) return x.lo();
+  if (mode == 1) return x.hi();
+  return std::uniform_real_distribution<double>(x.lo(), x.hi())(rng);
+}
+
+bool inside(const Interval& box, double v) {
+  const double m = kMargin * (1.0 + std::fabs(v));
+  return box.lo() - m <= v && v <= box.hi() + m;
+}
+
+// Integrates the case (one advance per segment), then checks `samples` trajectories.
+void check_case(const OdeModel& model, const Case& c, const ValidatedIntegratorOptions& options,
+                long& total_trajectories) {
+  ValidatedIntegrator integrator(model, options);
+  SetState state = integrator.initial(c.y0, c.params);
+  Tube tube;
+  std::vector<double> seg_end;
+  ValidatedIntegratorSummary last;
+  for (std::size_t j = 0; j < c.inputs.size() && state.t < c.t_end; ++j) {
+    const double end = std::min(c.t_end, (j + 1) * c.dt);
+    last = integrator.advance(state, c.params, c.inputs[j], end, &tube);
+    if (!last.ok()) break;
+    seg_end.push_back(end);
+  }
+  ASSERT_FALSE(tube.steps.empty()) << c.name << ": " << last.brief_report();
+  const double reached = tube.steps.back().t_hi;
+  std::mt19937_64 rng(42);
+  long checks = 0, escapes = 0;
+  std::string first;
+  for (int s = 0; s < c.samples; ++s) {
+    const int mode = s < 8 ? s % 2 : 2;  // a few all-corner samples, then uniform
+    std::vector<double> y0, p;
+    for (const auto& x : c.y0) y0.push_back(sample(rng, x, mode));
+    for (const auto& x : c.params) p.push_back(sample(rng, x, mode));
+    PiecewiseConstantInput u;
+    u.dt = c.dt;
+    for (const auto& seg : c.inputs) {
+      std::vector<double> v;
+      for (const auto& x : seg)
+        v.push_back(sample(rng, x, s % 3 == 0 ? static_cast<int>(rng() % 2) : mode));
+      u.values.push_back(v);
+    }
+    // Times: every step end up to the time reached, and random times inside steps.
+    std::vector<double> times;
+    std::vector<const TubeStep*> step_of;
+    std::vector<bool> is_end;
+    for (const auto& step : tube.steps) {
+      if (rng() % 4 == 0) {
+        times.push_back(std::uniform_real_distribution<double>(step.t_lo, step.t_hi)(rng));
+        step_of.push_back(&step);
+        is_end.push_back(false);
+      }
+      times.push_back(step.t_hi);
+      step_of.push_back(&step);
+      is_end.push_back(true);
+    }
+    const auto ys = simulate_point(model, y0, p, u, times);
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      if (times[k] > reached) break;
+      const auto& box = is_end[k] ? step_of[k]->end : step_of[k]->all;
+      for (std::size_t i = 0; i < box.size(); ++i) {
+        ++checks;
+        if (!inside(box[i], ys[k][i])) {
+          ++escapes;
+          if (first.empty()) {
+            first = c.name + ": sample " + std::to_string(s) + " y" + std::to_string(i + 1) +
+                    " = " + std::to_string(ys[k][i]) + " outside " + to_string(box[i]) +
+                    " at t = " + std::to_string(times[k]);
+          }
+        }
+      }
+    }
+  }
+  total_trajectories += c.samples;
+  std::printf(
+      "[soundness] %-14s %5d trajectories, %8ld checks, %ld escapes (tube to t = %.4g s, %s)\n",
+      c.name.c_str(), c.samples, checks, escapes, reached, to_string(last.status).c_str());
+  EXPECT_EQ(escapes, 0) << first;
+}
+
+std::vector<Interval> scaled(const std::vector<Interval>& box, double fraction) {
+  std::vector<Interval> out;
+  for (const auto& x : box) {
+    const double m = x.mid(), r = x.rad() * fraction;
+    out.emplace_back(m - r, m + r);
+  }
+  return out;
+}
+
+TEST(ValidatedIntegrator, EverySampledTrajectoryLiesInTheTube) {
+  FurutaPendulum model;
+  const auto boxes = paper_parameters().values;
+  const auto mid = paper_parameters().midpoint().values;
+  const Interval deg = pi() / Interval(180.0);
+  const Interval z(0.0);
+  const std::vector<Interval> rest{z, z, z, z};
+  std::vector<Case> cases = {
+      {"B3", rest, mid, {{Interval(0.0, 0.25)}}, 0.16, 0.16, 2000},
+      {"B3i", rest, mid, std::vector<std::vector<Interval>>(10, {Interval(0.0, 0.25)}), 0.016, 0.16,
+       2000},
+      {"B1p-small",
+       {z, z, hull(Interval(-100.01) * deg, Interval(-99.99) * deg), z},
+       scaled(boxes, 0.002),
+       {{z}},
+       2.0,
+       2.0,
+       1500},
+      {"B4-2%",
+       {z, z, hull(Interval(149.0) * deg, Interval(150.0) * deg), z},
+       scaled(boxes, 0.02),
+       std::vector<std::vector<Interval>>(10, {Interval(-0.125, 0.125)}),
+       0.016,
+       0.16,
+       2000},
+      {"B2-mid", rest, mid, {{Interval(-8.05, 8.05)}}, 0.016, 0.016, 1500},
+      {"B4 (full)",
+       {z, z, hull(Interval(149.0) * deg, Interval(150.0) * deg), z},
+       boxes,
+       std::vector<std::vector<Interval>>(10, {Interval(-0.125, 0.125)}),
+       0.016,
+       0.16,
+       1000},
+  };
+  long trajectories = 0;
+  for (const auto& c : cases) check_case(model, c, {}, trajectories);
+  std::printf("[soundness] total %ld sampled trajectories\n", trajectories);
+  EXPECT_GE(trajectories, 10000);
+}
+
+// A second model, defined here and nowhere in the library: the integrator takes it unchanged.
+struct DampedPendulumDynamics {
+  static constexpr const char* kName = "damped-pendulum";
+  static std::vector<Variable> states() { return {{"theta", "rad"}, {"omega", "rad/s"}}; }
+  static std::vector<Variable> inputs() { return {{"torque", "N*m"}}; }
+  static std::vector<Variable> params() { return {{"g_over_l", "1/s^2"}, {"damping", "1/s"}}; }
+  template <class T>
+  static void rhs(const T* y, const T* u, const T* p, T* dy) {
+    using std::sin;
+    dy[0] = y[1];
+    dy[1] = u[0] - p[0] * sin(y[0]) - p[1] * y[1];
+  }
+};
+
+TEST(ValidatedIntegrator, AcceptsASecondModelWithoutChanges) {
+  ModelOf<DampedPendulumDynamics> model;
+  EXPECT_EQ(model.n_states(), 2);
+  EXPECT_EQ(model.name(), "damped-pendulum");
+  Case c{"damped-pendulum",
+         {Interval(0.9, 1.0), Interval(-0.1, 0.1)},
+         {Interval(9.7, 9.9), Interval(0.4, 0.6)},
+         std::vector<std::vector<Interval>>(20, {Interval(-0.2, 0.2)}),
+         0.1,
+         2.0,
+         1000};
+  long trajectories = 0;
+  check_case(model, c, {}, trajectories);
+}
+
+TEST(ValidatedIntegrator, PointProblemIsTightAndMatchesTheReference) {
+  FurutaPendulum model;
+  for (const auto& p : benchmark_problems()) {
+    if (p.name != "B1p") continue;
+    const BenchmarkRun run = run_benchmark(p, model, {});
+    ASSERT_TRUE(run.summary.ok()) << run.summary.brief_report();
+    std::vector<double> y0, params;
+    for (const auto& x : p.y0) y0.push_back(x.mid());
+    for (const auto& x : p.params) params.push_back(x.mid());
+    const auto ref = simulate_point(model, y0, params, {0.0, {{0.0}}}, {4.0}, {1e-13, 1e-13, 1e-5});
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_TRUE(inside(run.end[i], ref[0][i]))
+          << i << ": " << to_string(run.end[i]) << " vs " << ref[0][i];
+      EXPECT_LT(run.end[i].width(), 1e-9) << i;
+    }
+  }
+}
+
+TEST(ValidatedIntegrator, StopsAndReportsWhenItCannotValidate) {
+  FurutaPendulum model;
+  ValidatedIntegratorOptions o;
+  o.max_steps = 3;
+  ValidatedIntegrator integrator(model, o);
+  const Interval z(0.0);
+  SetState s = integrator.initial({z, z, Interval(-1.75, -1.74), z}, paper_parameters().values);
+  Tube tube;
+  const auto summary = integrator.advance(s, paper_parameters().values, {z}, 4.0, &tube);
+  EXPECT_FALSE(summary.ok());
+  EXPECT_EQ(summary.status, IntegrationStatus::kMaxSteps);
+  EXPECT_EQ(static_cast<int>(tube.steps.size()), 3);
+  EXPECT_NEAR(summary.t_reached, tube.steps.back().t_hi, 0.0);
+  EXPECT_FALSE(summary.brief_report().empty());
+}
+
+TEST(ValidatedIntegrator, RejectsBadOptionsAndSizes) {
+  FurutaPendulum model;
+  ValidatedIntegratorOptions o;
+  o.order = 1;
+  EXPECT_NE(o.validate(), "");
+  EXPECT_THROW(ValidatedIntegrator(model, o), std::invalid_argument);
+  ValidatedIntegrator ok(model);
+  EXPECT_THROW(ok.initial({Interval(0.0)}, paper_parameters().values), std::invalid_argument);
+}
+
+TEST(ValidatedIntegrator, PartitioningTightensTheConstantInputCase) {
+  FurutaPendulum model;
+  for (const auto& p : benchmark_problems()) {
+    if (p.name != "B3") continue;
+    PartitionOptions po;
+    po.initial_pieces = 8;
+    const PartitionedRun split = run_partitioned(p, model, {}, po);
+    ASSERT_TRUE(split.hull.summary.ok()) << split.hull.summary.brief_report();
+    // Lower bounds of the true widths (BENCHMARKS.md): sound enclosures are at least this wide.
+    const double lower[] = {0.39, 2.78, 0.20, 0.84};
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_GE(split.hull.end[i].width(), lower[i] * 0.999) << i;
+      EXPECT_LE(split.hull.end[i].width(), lower[i] * 1.5) << i;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vnmpc
