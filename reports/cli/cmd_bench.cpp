@@ -49,7 +49,16 @@ int run_bench(const BenchOptions& o) {
   FurutaPendulum model;
   const auto peer = peers();
   std::vector<std::vector<std::string>> rows;
-  for (const auto& problem : benchmark_problems()) {
+  std::vector<BenchmarkProblem> problems = benchmark_problems();
+  for (const auto& p : benchmark_problems()) {
+    if (p.name == "B3") {  // B3 again, the constant input cut into 8 pieces (sound: hull of pieces)
+      BenchmarkProblem split = p;
+      split.name = "B3/8";
+      split.description = p.description + ", input cut into 8 pieces";
+      problems.push_back(split);
+    }
+  }
+  for (const auto& problem : problems) {
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), problem.name) == o.only.end()) {
       continue;
     }
@@ -58,7 +67,14 @@ int run_bench(const BenchOptions& o) {
     BenchmarkRun run;
     double total = 0.0;
     do {
-      run = run_benchmark(problem, model, o.integrator);
+      if (problem.name == "B3/8") {
+        PartitionOptions po;
+        po.initial_pieces = 8;
+        po.max_pieces = 8;
+        run = run_partitioned(problem, model, o.integrator, po).hull;
+      } else {
+        run = run_benchmark(problem, model, o.integrator);
+      }
       times.push_back(run.summary.seconds);
       total += run.summary.seconds;
     } while (total < o.min_seconds && static_cast<int>(times.size()) < o.max_runs);
@@ -95,7 +111,7 @@ int run_bench(const BenchOptions& o) {
       y3_at += (i ? ", " : "") + reports::fmt(problem.report_times[i], 3) +
                "s:" + reports::fmt(run.at_report[i][2].width(), 2);
     }
-    const Peer& p = peer.at(problem.name);
+    const Peer& p = peer.count(problem.name) ? peer.at(problem.name) : peer.at("B3");
     std::string ratio = "-";
     if (completed && p.best_seconds > 0.0)
       ratio = reports::fmt(p.best_seconds / median, 3) + "x faster";
@@ -126,7 +142,7 @@ Subcommand add_bench(CLI::App& root) {
   CLI::App* app =
       root.add_subcommand("bench", "Peer benchmark problems B1-B4 (SPEC §8): timings and widths");
   app->add_flag("--json", o->json, "One JSON object per problem and line instead of the table");
-  app->add_option("--only", o->only, "Run only these problems (B1 B1p B2 B3 B3i B4)");
+  app->add_option("--only", o->only, "Run only these problems (B1 B1p B2 B3 B3/8 B3i B4)");
   app->add_option("--min-seconds", o->min_seconds,
                   "Repeat each problem until this much time, for the median")
       ->capture_default_str();
@@ -142,8 +158,9 @@ Subcommand add_bench(CLI::App& root) {
         if (const std::string why = o->integrator.validate(); !why.empty()) throw UsageError(why);
         for (const auto& name : o->only) {
           const auto all = benchmark_problems();
-          if (std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; })) {
-            throw UsageError("--only: unknown problem '" + name + "' (B1 B1p B2 B3 B3i B4)");
+          if (name != "B3/8" &&
+              std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; })) {
+            throw UsageError("--only: unknown problem '" + name + "' (B1 B1p B2 B3 B3/8 B3i B4)");
           }
         }
         return run_bench(*o);

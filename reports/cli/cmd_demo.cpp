@@ -6,9 +6,13 @@
 #include <string>
 #include <vector>
 
+#include "model/benchmark_problems.h"
+#include "model/furuta_pendulum.h"
 #include "model/interval.h"
+#include "model/parameter_set.h"
 #include "reports/cli/cli_common.h"
 #include "reports/output_files.h"
+#include "reports/tables.h"
 
 namespace vnmpc::cli {
 
@@ -38,11 +42,48 @@ StageResult interval_stage() {
   return r;
 }
 
+// A validated tube of the paper's pendulum (box midpoints, free swing from -100 deg, 4 s) and
+// the constant-input problem B3 cut into 8 pieces.
+StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::path& dir) {
+  StageResult r{"validated simulation", true, {}};
+  FurutaPendulum model;
+  std::ostringstream md;
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& p : benchmark_problems()) {
+    if (p.name != "B1p" && p.name != "B3") continue;
+    BenchmarkRun run;
+    std::string label = p.name;
+    if (p.name == "B3") {
+      PartitionOptions po;
+      po.initial_pieces = 8;
+      po.max_pieces = 8;
+      run = run_partitioned(p, model, {}, po).hull;
+      label = "B3 (input cut into 8 pieces)";
+    } else {
+      run = run_benchmark(p, model, {}, true);
+      out.add(dir / "tube_b1p.csv", reports::tube_csv(model, run.tube));
+    }
+    std::string widths;
+    for (std::size_t i = 0; i < run.end.size(); ++i)
+      widths += (i ? ", " : "") + reports::fmt(run.end[i].width(), 3);
+    rows.push_back({label, p.description,
+                    run.summary.ok() ? "proved" : "not proved: " + run.summary.message,
+                    reports::fmt(run.summary.seconds * 1e3, 3), widths});
+  }
+  md << "Every solution for every initial state, parameter and input in the boxes lies in the tube "
+        "(rows marked proved).\n\n"
+     << reports::markdown_table({"problem", "set-up", "status", "ms", "widths at the end (y1..y4)"},
+                                rows)
+     << "\nThe B1p tube is in `tube_b1p.csv` (one row per step, the box for all t in the step).\n";
+  r.markdown = md.str();
+  return r;
+}
+
 std::vector<StageResult> not_built_stages() {
   return {
       {"filters (Butterworth, Parks-McClellan)", false, {}},
       {"identification (SIVIA, LSMI)", false, {}},
-      {"validated simulation and coverage", false, {}},
+      {"coverage (Table 2)", false, {}},
       {"validated NMPC", false, {}},
   };
 }
@@ -50,8 +91,12 @@ std::vector<StageResult> not_built_stages() {
 int run_demo(const DemoOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<StageResult> stages;
+  reports::OutputSet out;
+  const std::filesystem::path dir(options.out);
   status("demo: interval arithmetic ...");
   stages.push_back(interval_stage());
+  status("demo: validated simulation (B1p tube, B3 split in 8) ...");
+  stages.push_back(simulation_stage(out, dir));
   for (auto& s : not_built_stages()) {
     status("demo: " + s.name + ": not built yet, skipped");
     stages.push_back(std::move(s));
@@ -64,8 +109,6 @@ int run_demo(const DemoOptions& options) {
   for (const auto& s : stages) {
     if (s.built) md << "\n## " << s.name << "\n\n" << s.markdown;
   }
-  reports::OutputSet out;
-  const std::filesystem::path dir(options.out);
   out.add(dir / "report.md", md.str());
   out.commit();
   const double seconds =
