@@ -1,6 +1,7 @@
 # Recordings (strict CSV), zero-phase Butterworth and Parks-McClellan differentiators.
 add_library(vnmpc_filters STATIC
   csv_table.cpp
+  butterworth.cpp
 )
 add_library(vnmpc::filters ALIAS vnmpc_filters)
 target_include_directories(vnmpc_filters PUBLIC ${PROJECT_SOURCE_DIR})
