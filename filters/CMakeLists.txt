@@ -2,7 +2,8 @@
 add_library(vnmpc_filters STATIC
   csv_table.cpp
   butterworth.cpp
+  remez.cpp
 )
 add_library(vnmpc::filters ALIAS vnmpc_filters)
 target_include_directories(vnmpc_filters PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vnmpc_filters PUBLIC vnmpc::model)
+target_link_libraries(vnmpc_filters PUBLIC vnmpc::model Eigen3::Eigen)
