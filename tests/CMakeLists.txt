@@ -19,6 +19,8 @@ vnmpc_test(parameter_set_test SOURCES model/parameter_set_test.cpp LIBS vnmpc::m
 vnmpc_test(csv_table_test SOURCES filters/csv_table_test.cpp LIBS vnmpc::filters)
 vnmpc_test(butterworth_test SOURCES filters/butterworth_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)
 target_compile_definitions(butterworth_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/filters/fixtures")
+vnmpc_test(derivative_pipeline_test SOURCES filters/derivative_pipeline_test.cpp LIBS vnmpc::filters)
+target_compile_definitions(derivative_pipeline_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 vnmpc_test(remez_test SOURCES filters/remez_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)
 target_compile_definitions(remez_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/filters/fixtures")
 

@@ -1,0 +1,170 @@
+#include "filters/derivative_pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "filters/remez.h"
+
+namespace vnmpc {
+
+std::string DerivativePipelineOptions::validate() const {
+  if (butter_order < 1 || butter_order > 20) return "expected a Butterworth order in 1..20";
+  if (numtaps < 5 || numtaps % 2 == 0) return "expected an odd number of differentiator taps >= 5";
+  if (cutoff_hz < 0 || pass_hz < 0 || stop_hz < 0 || window_s < 0)
+    return "expected non-negative frequencies";
+  if (rel_q < 0 || rel_dq < 0 || rel_ddq < 0 || abs_q < 0 || abs_dq < 0 || abs_ddq < 0) {
+    return "expected non-negative allowances";
+  }
+  if (!(interval_tolerance > 0)) return "expected interval_tolerance > 0";
+  return {};
+}
+
+std::vector<double> apply_fir_zero_phase(const std::vector<double>& h,
+                                         const std::vector<double>& x) {
+  const int n = static_cast<int>(x.size());
+  const int taps = static_cast<int>(h.size());
+  const int half = (taps - 1) / 2;
+  std::vector<double> y(x.size(), 0.0);
+  for (int i = half; i + half < n; ++i) {
+    double acc = 0.0;
+    for (int k = 0; k < taps; ++k) acc += h[k] * x[i + half - k];
+    y[i] = acc;
+  }
+  return y;
+}
+
+namespace {
+
+std::vector<double> convolve(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> c(a.size() + b.size() - 1, 0.0);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (std::size_t j = 0; j < b.size(); ++j) c[i + j] += a[i] * b[j];
+  }
+  return c;
+}
+
+double l1(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += std::fabs(x);
+  return s * (1.0 + 1e-9);
+}
+
+// Local maximum of |v| over +-w samples (v restricted to [lo, hi)).
+std::vector<double> local_max(const std::vector<double>& v, int lo, int hi, int w) {
+  std::vector<double> out(v.size(), 0.0);
+  for (int i = lo; i < hi; ++i) {
+    double m = 0.0;
+    for (int j = std::max(lo, i - w); j < std::min(hi, i + w + 1); ++j)
+      m = std::max(m, std::fabs(v[j]));
+    out[i] = m;
+  }
+  return out;
+}
+
+}  // namespace
+
+DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePipelineOptions& o) {
+  if (const std::string why = o.validate(); !why.empty()) throw std::invalid_argument(why);
+  DerivativeEstimate out;
+  const auto segments = uniform_segments(rec.t, o.interval_tolerance);
+  for (const auto& [begin, end] : segments) {
+    const int n = end - begin;
+    if (n < 2) {
+      out.dropped += n;
+      continue;
+    }
+    const double fs = (n - 1) / (rec.t[end - 1] - rec.t[begin]);
+    const double cutoff = o.cutoff_hz > 0 ? o.cutoff_hz : std::min(fs / 10.0, 15.0);
+    const double pass = o.pass_hz > 0 ? o.pass_hz : cutoff;
+    const double stop = o.stop_hz > 0 ? o.stop_hz : std::min(2.5 * cutoff, 0.45 * fs);
+    if (!(cutoff < fs / 2) || !(pass < stop) || !(stop <= fs / 2)) {
+      throw std::invalid_argument("filter design does not fit fs = " + std::to_string(fs) + " Hz");
+    }
+    const Sos sos = butterworth_lowpass(o.butter_order, cutoff, fs);
+    const std::vector<double> d =
+        remez(o.numtaps, {0.0, pass, stop, fs / 2}, {2 * std::numbers::pi * fs, 0.0}, {},
+              RemezType::kDifferentiator, fs)
+            .taps;
+    // Impulse responses of the chain: q = G x, dq = D G x, ddq = D D G x.
+    const int probe = 4001;
+    std::vector<double> impulse(probe, 0.0);
+    impulse[probe / 2] = 1.0;
+    std::vector<double> g = sosfiltfilt(sos, impulse);
+    // Support of g: beyond `tail` samples from the centre, |g| carries < kTail of the mass (the
+    // truncated part enters the bound as kTail * ||g||_1 * max|x| * 2 below).
+    constexpr double kTail = 1e-6;
+    const double mass = l1(g);
+    int tail = probe / 2;
+    double outside = 0.0;
+    while (tail > 0) {
+      const double add = std::fabs(g[probe / 2 - tail]) + std::fabs(g[probe / 2 + tail]);
+      if (outside + add > kTail * mass) break;
+      outside += add;
+      --tail;
+    }
+    const std::vector<double> g1 = convolve(d, g), g2 = convolve(d, g1);
+    const double half = (o.numtaps - 1) / 2.0;
+    const int margin = tail + 2 * static_cast<int>(half) + 1;
+    if (out.segments == 0) {
+      out.fs = fs;
+      out.gain_q = mass;
+      out.gain_dq = l1(g1);
+      out.gain_ddq = l1(g2);
+      out.butterworth = sos;
+      out.differentiator = d;
+    }
+    if (n <= 2 * margin || n <= sosfiltfilt_padlen(sos)) {
+      out.dropped += n;
+      continue;
+    }
+    ++out.segments;
+    const double sig = cutoff / 2.0;
+    const int w =
+        std::max(1, static_cast<int>(std::lround((o.window_s > 0 ? o.window_s : 1.0 / sig) * fs)));
+    const double tail_rel = 2 * kTail;  // truncated tails, relative to ||g||_1 times the data scale
+    const double time_err = rec.meta.time_uncertainty;
+    const double gain_q = mass, gain_dq = l1(g1), gain_ddq = l1(g2);
+    auto joint = [&](const std::vector<double>& raw, double delta, JointEstimate& je) {
+      const std::vector<double> x(raw.begin() + begin, raw.begin() + end);
+      double scale = 0.0;
+      for (double v : x) scale = std::max(scale, std::fabs(v));
+      const std::vector<double> q = sosfiltfilt(sos, x);
+      const std::vector<double> dq = apply_fir_zero_phase(d, q);
+      const std::vector<double> ddq = apply_fir_zero_phase(d, dq);
+      const int lo = margin, hi = n - margin;
+      const auto mq = local_max(q, lo, hi, w), mdq = local_max(dq, lo, hi, w),
+                 mddq = local_max(ddq, lo, hi, w);
+      for (int i = lo; i < hi; ++i) {
+        // Time-stamp error: a sample taken at t + e shifts q by dq e, dq by ddq e.
+        const double rq = delta * gain_q + tail_rel * gain_q * scale + o.rel_q * mq[i] + o.abs_q +
+                          mdq[i] * time_err;
+        const double rdq = delta * gain_dq + tail_rel * gain_dq * scale + o.rel_dq * mdq[i] +
+                           o.abs_dq + mddq[i] * time_err;
+        const double rddq =
+            delta * gain_ddq + tail_rel * gain_ddq * scale + o.rel_ddq * mddq[i] + o.abs_ddq;
+        je.q.push_back(Interval(q[i]) + Interval(-rq, rq));
+        je.dq.push_back(Interval(dq[i]) + Interval(-rdq, rdq));
+        je.ddq.push_back(Interval(ddq[i]) + Interval(-rddq, rddq));
+      }
+    };
+    joint(rec.y1, rec.meta.angle_error_y1(), out.y1);
+    joint(rec.y3, rec.meta.angle_error_y3(), out.y3);
+    for (int i = margin; i < n - margin; ++i) {
+      out.t.push_back(rec.t[begin + i]);
+      out.index.push_back(begin + i);
+      const double u = rec.input[begin + i], du = rec.meta.input_uncertainty;
+      out.input.push_back(Interval(u - du, u + du));
+    }
+    out.dropped += 2 * margin;
+  }
+  if (out.t.empty()) {
+    throw std::invalid_argument(rec.source + ": no segment is long enough to filter (" +
+                                std::to_string(rec.t.size()) + " samples in " +
+                                std::to_string(segments.size()) + " uniform segment(s))");
+  }
+  return out;
+}
+
+}  // namespace vnmpc

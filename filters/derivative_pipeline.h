@@ -1,0 +1,80 @@
+#pragma once
+// The paper's §2.3 pipeline: low-pass the encoder angles (Butterworth, zero phase), then
+// differentiate twice with a Parks-McClellan FIR differentiator (zero phase), for both joints;
+// every estimate carries a bound.
+//
+// The bound of each sample is the sum of
+//  - the quantisation part, rigorous: the reading error |e_j| <= delta (one count plus the
+//    recording's rounding) passes through the linear filter chain with gain sum_j |g_ij|; far
+//    from the ends the rows g_ij are the chain's impulse response, so the bound is
+//    delta * ||g||_1 (plus 2e-6 ||g||_1 max|x| for the impulse response's truncated tails);
+//  - a declared approximation allowance for the filters' own bias on the true signal:
+//    rel * max |estimate| over +-window samples + abs. Assumption: the true motion's spectrum
+//    lies below signal_hz (default cutoff / 2), where the Butterworth's gain deviation is below
+//    (signal/cutoff)^(2 order) and the differentiator's relative ripple is its design error.
+//    The defaults were checked on synthetic recordings (tests/filters).
+//
+// Ends: samples closer to a segment end than the filters' support (impulse response tail below
+// 1e-6 of its mass, plus the differentiators' half lengths) are dropped, and counted.
+// Non-uniform time stamps: the recording is split where an interval departs from the median by
+// more than 2 %, and each segment is filtered on its own.
+
+#include <string>
+#include <vector>
+
+#include "filters/butterworth.h"
+#include "filters/recording.h"
+#include "model/interval.h"
+
+namespace vnmpc {
+
+struct DerivativePipelineOptions {
+  int butter_order = 8;
+  /// Butterworth cut-off (Hz); 0: min(fs / 10, 15 Hz).
+  double cutoff_hz = 0.0;
+  /// Differentiator taps (odd) and band edges (Hz); 0: pass = cutoff, stop = min(2.5 cutoff,
+  /// 0.45 fs).
+  int numtaps = 31;
+  double pass_hz = 0.0;
+  double stop_hz = 0.0;
+  /// Declared approximation allowance (see the header comment). Relative parts for q, dq, ddq.
+  double rel_q = 1e-4, rel_dq = 0.01, rel_ddq = 0.04;
+  double abs_q = 0.0, abs_dq = 0.0, abs_ddq = 0.0;
+  /// Half-window (s) of the local maximum used by the relative allowance; 0: 1 / signal band.
+  double window_s = 0.0;
+  /// Relative tolerance on sampling intervals before a recording is split.
+  double interval_tolerance = 0.02;
+
+  std::string validate() const;
+};
+
+struct JointEstimate {
+  std::vector<Interval> q, dq, ddq;
+};
+
+struct DerivativeEstimate {
+  std::vector<double> t;   ///< times of the kept samples
+  std::vector<int> index;  ///< their indices in the recording
+  JointEstimate y1, y3;
+  std::vector<Interval> input;  ///< the recorded input with its uncertainty
+  int dropped = 0;              ///< samples dropped near segment ends
+  int segments = 0;             ///< uniform segments filtered
+  double fs = 0.0;              ///< sampling rate (Hz) of the (first) segment
+  /// Quantisation gains ||g||_1 of q, dq, ddq (dimensionless, 1/s, 1/s^2).
+  double gain_q = 0.0, gain_dq = 0.0, gain_ddq = 0.0;
+  /// The designs used.
+  Sos butterworth;
+  std::vector<double> differentiator;
+};
+
+/// Runs the pipeline. Throws std::invalid_argument if the options are invalid or no segment is
+/// long enough to filter.
+DerivativeEstimate estimate_derivatives(const Recording& rec,
+                                        const DerivativePipelineOptions& options = {});
+
+/// Zero-phase FIR application: y[n] = sum_k h[k] x[n + (N-1)/2 - k] for the samples where the
+/// support is inside x; others are 0 (callers drop them).
+std::vector<double> apply_fir_zero_phase(const std::vector<double>& h,
+                                         const std::vector<double>& x);
+
+}  // namespace vnmpc

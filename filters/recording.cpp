@@ -1,0 +1,201 @@
+#include "filters/recording.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "filters/csv_table.h"
+
+namespace vnmpc {
+
+std::string to_string(ActuatorKind kind) {
+  switch (kind) {
+    case ActuatorKind::kTorque:
+      return "torque";
+    case ActuatorKind::kMotorSpeed:
+      return "motor-speed";
+    case ActuatorKind::kVoltage:
+      return "voltage";
+  }
+  return "?";
+}
+
+ActuatorKind parse_actuator(const std::string& name) {
+  if (name == "torque") return ActuatorKind::kTorque;
+  if (name == "motor-speed") return ActuatorKind::kMotorSpeed;
+  if (name == "voltage") return ActuatorKind::kVoltage;
+  throw std::invalid_argument("expected actuator torque, motor-speed or voltage, got '" + name +
+                              "'");
+}
+
+double RecordingMeta::angle_error_y1() const {
+  return 2 * std::numbers::pi / encoder_cpr_y1 + reading_error;
+}
+double RecordingMeta::angle_error_y3() const {
+  return 2 * std::numbers::pi / encoder_cpr_y3 + reading_error;
+}
+
+namespace {
+
+std::string input_column(ActuatorKind kind) {
+  switch (kind) {
+    case ActuatorKind::kTorque:
+      return "tau";
+    case ActuatorKind::kMotorSpeed:
+      return "u";
+    case ActuatorKind::kVoltage:
+      return "voltage";
+  }
+  return "tau";
+}
+
+void check_times(const Recording& r, const std::string& source) {
+  for (std::size_t i = 1; i < r.t.size(); ++i) {
+    if (!(r.t[i] > r.t[i - 1])) {
+      throw CsvError(source + ":" + std::to_string(r.lines[i]) + ":1: time not increasing (" +
+                     std::to_string(r.t[i - 1]) + " then " + std::to_string(r.t[i]) + ")");
+    }
+  }
+  if (r.t.size() < 2) throw CsvError(source + ":1:1: expected at least two samples");
+}
+
+RecordingMeta read_meta(const std::string& path) {
+  RecordingMeta meta;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return meta;
+  std::ostringstream text;
+  text << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    // Byte offset -> line/column.
+    const std::string s = text.str();
+    int line = 1, col = 1;
+    for (std::size_t i = 0; i + 1 < e.byte && i < s.size(); ++i) {
+      if (s[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw CsvError(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                   ": not valid JSON");
+  }
+  if (!j.is_object()) throw CsvError(path + ":1:1: expected a JSON object");
+  auto number = [&](const char* key, double& out, bool positive) {
+    if (!j.contains(key)) return;
+    if (!j[key].is_number())
+      throw CsvError(path + ":1:1: expected a number for \"" + std::string(key) + "\"");
+    const double v = j[key].get<double>();
+    if (!std::isfinite(v) || v < 0 || (positive && v == 0)) {
+      throw CsvError(path + ":1:1: expected a " + (positive ? "positive" : "non-negative") + " \"" +
+                     key + "\"");
+    }
+    out = v;
+  };
+  double cpr = 0.0;
+  number("encoder_cpr", cpr, true);
+  if (cpr > 0) meta.encoder_cpr_y1 = meta.encoder_cpr_y3 = cpr;
+  number("encoder_cpr_y1", meta.encoder_cpr_y1, true);
+  number("encoder_cpr_y3", meta.encoder_cpr_y3, true);
+  number("reading_error", meta.reading_error, false);
+  number("time_uncertainty", meta.time_uncertainty, false);
+  number("input_uncertainty", meta.input_uncertainty, false);
+  number("kt", meta.kt, true);
+  number("km", meta.km, false);
+  number("rm", meta.rm, true);
+  if (j.contains("actuator")) {
+    if (!j["actuator"].is_string())
+      throw CsvError(path + ":1:1: expected a string for \"actuator\"");
+    try {
+      meta.actuator = parse_actuator(j["actuator"].get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw CsvError(path + ":1:1: " + e.what());
+    }
+  }
+  return meta;
+}
+
+}  // namespace
+
+Recording read_recording(const std::string& path) {
+  Recording r;
+  r.source = path;
+  std::string meta_path = path;
+  if (meta_path.size() > 4 && meta_path.substr(meta_path.size() - 4) == ".csv") {
+    meta_path = meta_path.substr(0, meta_path.size() - 4);
+  }
+  r.meta = read_meta(meta_path + ".meta.json");
+  const CsvTable table = read_csv(path);
+  const int ct = table.require("t"), c1 = table.require("y1"), c3 = table.require("y3");
+  const int cu = table.require(input_column(r.meta.actuator));
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    r.t.push_back(table.rows[i][ct]);
+    r.y1.push_back(table.rows[i][c1]);
+    r.y3.push_back(table.rows[i][c3]);
+    r.input.push_back(table.rows[i][cu]);
+    r.lines.push_back(table.lines[i]);
+  }
+  check_times(r, path);
+  return r;
+}
+
+Recording import_qube_servo2(const std::string& path) {
+  const CsvTable table = read_csv(path, false);
+  if (table.columns.size() != 6) {
+    throw CsvError(
+        path + ":1:1: expected 6 columns (voltage, theta, alpha, timestamp, thetad, alphad), got " +
+        std::to_string(table.columns.size()));
+  }
+  Recording r;
+  r.source = path;
+  r.meta.encoder_cpr_y1 = r.meta.encoder_cpr_y3 = 2048.0;
+  r.meta.reading_error = 5e-7;  // angles are written with 6 decimals
+  r.meta.time_uncertainty = 1e-5;
+  r.meta.actuator = ActuatorKind::kVoltage;
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    const auto& row = table.rows[i];
+    r.input.push_back(row[0]);
+    r.y1.push_back(row[1]);
+    r.y3.push_back(row[2] - std::numbers::pi);
+    r.t.push_back(row[3]);
+    r.lines.push_back(table.lines[i]);
+  }
+  check_times(r, path);
+  return r;
+}
+
+Recording load_recording(const std::string& path, const std::string& format) {
+  if (format == "spec" || format.empty()) return read_recording(path);
+  if (format == "qube-servo2") return import_qube_servo2(path);
+  throw std::invalid_argument("expected --format spec or qube-servo2, got '" + format + "'");
+}
+
+std::vector<std::pair<int, int>> uniform_segments(const std::vector<double>& t, double tolerance) {
+  std::vector<std::pair<int, int>> out;
+  const int n = static_cast<int>(t.size());
+  if (n < 2) return {{0, n}};
+  std::vector<double> dt(n - 1);
+  for (int i = 0; i + 1 < n; ++i) dt[i] = t[i + 1] - t[i];
+  std::vector<double> sorted = dt;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  int begin = 0;
+  for (int i = 0; i + 1 < n; ++i) {
+    if (std::fabs(dt[i] - median) > tolerance * median) {
+      out.emplace_back(begin, i + 1);
+      begin = i + 1;
+    }
+  }
+  out.emplace_back(begin, n);
+  return out;
+}
+
+}  // namespace vnmpc

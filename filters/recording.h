@@ -1,0 +1,71 @@
+#pragma once
+// Recordings (SPEC §7): a CSV with a header, SI units, columns t (s), y1, y3 (rad) and the
+// input column of the actuator (tau N·m, u rad/s motor speed, or voltage V), with an optional
+// JSON sidecar REC.meta.json:
+//
+//   {"encoder_cpr": 8192,            counts per revolution of both encoders
+//    "encoder_cpr_y1": 8192, "encoder_cpr_y3": 8192,   (per joint, optional)
+//    "reading_error": 0,             extra error of a recorded angle beyond one count (rad),
+//                                    e.g. 5e-7 for angles rounded to 6 decimals
+//    "time_uncertainty": 0,          time-stamp uncertainty (s)
+//    "input_uncertainty": 0,         half-width of the input's uncertainty (input units)
+//    "actuator": "torque",           torque | motor-speed | voltage
+//    "kt": 0.042, "km": 0.042, "rm": 8.4}     DC-motor constants for "voltage"
+//
+// An encoder angle is taken to lie within one full count of the reading (the sound default when
+// the counter's convention is unknown: SPEC §2).
+
+#include <string>
+#include <vector>
+
+#include "model/interval.h"
+
+namespace vnmpc {
+
+enum class ActuatorKind { kTorque, kMotorSpeed, kVoltage };
+std::string to_string(ActuatorKind kind);
+/// Throws std::invalid_argument listing the accepted names.
+ActuatorKind parse_actuator(const std::string& name);
+
+struct RecordingMeta {
+  double encoder_cpr_y1 = 8192.0;
+  double encoder_cpr_y3 = 8192.0;
+  double reading_error = 0.0;
+  double time_uncertainty = 0.0;
+  double input_uncertainty = 0.0;
+  ActuatorKind actuator = ActuatorKind::kTorque;
+  double kt = 0.042, km = 0.042, rm = 8.4;  // DC motor (voltage actuator)
+
+  /// Bound of |true angle - reading| for each joint (rad): one count plus reading_error.
+  double angle_error_y1() const;
+  double angle_error_y3() const;
+};
+
+struct Recording {
+  std::string source;
+  std::vector<double> t, y1, y3, input;
+  RecordingMeta meta;
+  /// Row numbers (1-based lines) of each sample, for messages.
+  std::vector<int> lines;
+};
+
+/// Reads a SPEC §7 recording (and REC.meta.json next to it, if present). Throws CsvError /
+/// std::invalid_argument with "file:line:column: what" for every malformed input, including
+/// time not increasing.
+Recording read_recording(const std::string& path);
+
+/// Imports a Quanser QUBE-Servo 2 file of shared/data/qube-servo2 (no header; columns voltage,
+/// theta, alpha, timestamp, thetad, alphad). y1 = theta, y3 = alpha - pi (hanging = 0), input =
+/// voltage; 2048 counts/rev, angles rounded to 1e-6 rad (reading_error 5e-7).
+Recording import_qube_servo2(const std::string& path);
+
+/// Reads with the named format ("spec" or "qube-servo2").
+Recording load_recording(const std::string& path, const std::string& format);
+
+/// Contiguous runs of a recording with a uniform sampling interval: [begin, end) index pairs.
+/// A new segment starts wherever an interval differs from the median interval by more than
+/// `tolerance` (relative); the intervals inside a segment are uniform to that tolerance.
+std::vector<std::pair<int, int>> uniform_segments(const std::vector<double>& t,
+                                                  double tolerance = 0.02);
+
+}  // namespace vnmpc
