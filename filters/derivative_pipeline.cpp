@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <numbers>
 #include <stdexcept>
 
@@ -51,14 +52,19 @@ double l1(const std::vector<double>& v) {
   return s * (1.0 + 1e-9);
 }
 
-// Local maximum of |v| over +-w samples (v restricted to [lo, hi)).
+// Local maximum of |v| over +-w samples (v restricted to [lo, hi)), by a monotone deque: O(n).
 std::vector<double> local_max(const std::vector<double>& v, int lo, int hi, int w) {
   std::vector<double> out(v.size(), 0.0);
+  std::deque<int> window;  // indices with decreasing |v|
+  int next = lo;           // next index to enter the window
   for (int i = lo; i < hi; ++i) {
-    double m = 0.0;
-    for (int j = std::max(lo, i - w); j < std::min(hi, i + w + 1); ++j)
-      m = std::max(m, std::fabs(v[j]));
-    out[i] = m;
+    while (next < hi && next <= i + w) {
+      while (!window.empty() && std::fabs(v[window.back()]) <= std::fabs(v[next]))
+        window.pop_back();
+      window.push_back(next++);
+    }
+    while (window.front() < i - w) window.pop_front();
+    out[i] = std::fabs(v[window.front()]);
   }
   return out;
 }
@@ -94,7 +100,7 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
     std::vector<double> g = sosfiltfilt(sos, impulse);
     // Support of g: beyond `tail` samples from the centre, |g| carries < kTail of the mass (the
     // truncated part enters the bound as kTail * ||g||_1 * max|x| * 2 below).
-    constexpr double kTail = 1e-6;
+    constexpr double kTail = 1e-4;
     const double mass = l1(g);
     int tail = probe / 2;
     double outside = 0.0;
@@ -134,6 +140,8 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
       const std::vector<double> dq = apply_fir_zero_phase(d, q);
       const std::vector<double> ddq = apply_fir_zero_phase(d, dq);
       const int lo = margin, hi = n - margin;
+      for (auto* v : {&je.q, &je.dq, &je.ddq})
+        v->reserve(v->size() + static_cast<std::size_t>(hi - lo));
       const auto mq = local_max(q, lo, hi, w), mdq = local_max(dq, lo, hi, w),
                  mddq = local_max(ddq, lo, hi, w);
       for (int i = lo; i < hi; ++i) {

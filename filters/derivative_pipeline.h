@@ -7,7 +7,7 @@
 //  - the quantisation part, rigorous: the reading error |e_j| <= delta (one count plus the
 //    recording's rounding) passes through the linear filter chain with gain sum_j |g_ij|; far
 //    from the ends the rows g_ij are the chain's impulse response, so the bound is
-//    delta * ||g||_1 (plus 2e-6 ||g||_1 max|x| for the impulse response's truncated tails);
+//    delta * ||g||_1 (plus 2e-4 ||g||_1 max|x| for the impulse response's truncated tails);
 //  - a declared approximation allowance for the filters' own bias on the true signal:
 //    rel * max |estimate| over +-window samples + abs. Assumption: the true motion's spectrum
 //    lies below signal_hz (default cutoff / 2), where the Butterworth's gain deviation is below

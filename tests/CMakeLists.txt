@@ -56,4 +56,7 @@ endforeach()
 add_executable(interval_benchmark benchmarks/interval_benchmark.cpp)
 target_link_libraries(interval_benchmark PRIVATE vnmpc::model Boost::boost benchmark::benchmark)
 
+add_executable(filters_benchmark benchmarks/filters_benchmark.cpp)
+target_link_libraries(filters_benchmark PRIVATE vnmpc::filters benchmark::benchmark)
+
 add_subdirectory(cli)

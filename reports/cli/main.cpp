@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
     commands.push_back(add_demo(app));
     commands.push_back(add_simulate(app));
     commands.push_back(add_bench(app));
+    commands.push_back(add_filter(app));
+    commands.push_back(add_dsp(app));
   } catch (const std::exception& e) {
     std::cerr << "vnmpc: internal error while setting up: " << e.what() << '\n';
     return 1;
