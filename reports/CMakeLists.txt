@@ -15,6 +15,7 @@ add_executable(vnmpc
   cli/cmd_simulate.cpp
   cli/cmd_bench.cpp
   cli/cmd_filter.cpp
+  cli/cmd_generate.cpp
 )
 target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"
   VNMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

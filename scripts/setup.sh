@@ -4,6 +4,7 @@
 #   scripts/setup.sh demo   install + build (build/) + run `vnmpc demo` on the bundled data
 #   scripts/setup.sh test   install + build + run every test, then again under ASan + UBSan
 #   scripts/setup.sh build  install + build only
+#   scripts/setup.sh data   install + build + regenerate the bundled recordings in data/
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 mode="${1:-demo}"
@@ -49,6 +50,13 @@ case "$mode" in
     build "$here/build" -DCMAKE_BUILD_TYPE=Release
     "$here/build/bin/vnmpc" demo --out "$here/out/demo"
     ;;
+  data)
+    build "$here/build" -DCMAKE_BUILD_TYPE=Release
+    "$here/build/bin/vnmpc" generate --scenario identification --seed 1 --out "$here/data/identification.csv"
+    for s in a b c d; do
+      "$here/build/bin/vnmpc" generate --scenario "$s" --seed 1 --out "$here/data/scenario_$s.csv"
+    done
+    ;;
   test)
     build "$here/build" -DCMAKE_BUILD_TYPE=Release
     (cd "$here/build" && ctest --output-on-failure -j"$jobs" &&
@@ -59,7 +67,7 @@ case "$mode" in
       ctest --output-on-failure -j"$jobs")
     ;;
   *)
-    echo "usage: scripts/setup.sh [demo|test|build]" >&2
+    echo "usage: scripts/setup.sh [demo|test|build|data]" >&2
     exit 2
     ;;
 esac

@@ -36,6 +36,7 @@ Subcommand add_simulate(CLI::App& root);
 Subcommand add_bench(CLI::App& root);
 Subcommand add_filter(CLI::App& root);
 Subcommand add_dsp(CLI::App& root);
+Subcommand add_generate(CLI::App& root);
 
 /// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
 /// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.

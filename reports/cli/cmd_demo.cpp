@@ -1,11 +1,14 @@
 // vnmpc demo: the whole pipeline on the bundled data, as far as it is built.
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "filters/derivative_pipeline.h"
+#include "filters/recording.h"
 #include "model/benchmark_problems.h"
 #include "model/furuta_pendulum.h"
 #include "model/interval.h"
@@ -20,6 +23,7 @@ namespace {
 
 struct DemoOptions {
   std::string out = "vnmpc-demo";
+  std::string data = std::string(VNMPC_SOURCE_DIR) + "/data";
 };
 
 struct StageResult {
@@ -79,9 +83,46 @@ StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::pat
   return r;
 }
 
+double median_width(const std::vector<Interval>& v) {
+  std::vector<double> w;
+  for (const auto& x : v) w.push_back(x.width());
+  std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
+  return w.empty() ? 0.0 : w[w.size() / 2];
+}
+
+// The filter chain on the bundled identification recording (and on one real QUBE recording when
+// shared/data is beside the checkout).
+StageResult filter_stage(const std::string& data_dir) {
+  StageResult r{"filters (Butterworth, Parks-McClellan)", true, {}};
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::pair<std::string, Recording>> recs;
+  recs.emplace_back("data/identification.csv (synthetic, 500 Hz)",
+                    read_recording(data_dir + "/identification.csv"));
+  const std::string qube = data_dir + "/../../shared/data/qube-servo2/train/fall1Velocity.csv";
+  if (std::filesystem::exists(qube))
+    recs.emplace_back("QUBE-Servo 2 fall1 (real, 100 Hz)", import_qube_servo2(qube));
+  for (const auto& [label, rec] : recs) {
+    const DerivativeEstimate e = estimate_derivatives(rec);
+    rows.push_back({label, std::to_string(e.t.size()), std::to_string(e.dropped),
+                    reports::fmt(median_width(e.y3.q), 3), reports::fmt(median_width(e.y3.dq), 3),
+                    reports::fmt(median_width(e.y3.ddq), 3),
+                    reports::fmt(e.gain_q, 3) + ", " + reports::fmt(e.gain_dq, 3) + ", " +
+                        reports::fmt(e.gain_ddq, 3)});
+  }
+  std::ostringstream md;
+  md << "8th-order Butterworth (zero phase, equal to scipy's sosfiltfilt to 2e-14), then a 31-tap "
+        "Parks-McClellan differentiator applied twice; each value carries its quantisation bound "
+        "(propagated through the filters) plus the declared approximation allowance.\n\n"
+     << reports::markdown_table(
+            {"recording", "samples kept", "dropped at ends", "median w(y3)", "median w(dy3)",
+             "median w(ddy3)", "quantisation gains q, dq, ddq"},
+            rows);
+  r.markdown = md.str();
+  return r;
+}
+
 std::vector<StageResult> not_built_stages() {
   return {
-      {"filters (Butterworth, Parks-McClellan)", false, {}},
       {"identification (SIVIA, LSMI)", false, {}},
       {"coverage (Table 2)", false, {}},
       {"validated NMPC", false, {}},
@@ -95,6 +136,8 @@ int run_demo(const DemoOptions& options) {
   const std::filesystem::path dir(options.out);
   status("demo: interval arithmetic ...");
   stages.push_back(interval_stage());
+  status("demo: filters on the bundled recording ...");
+  stages.push_back(filter_stage(options.data));
   status("demo: validated simulation (B1p tube, B3 split in 8) ...");
   stages.push_back(simulation_stage(out, dir));
   for (auto& s : not_built_stages()) {
@@ -123,6 +166,8 @@ Subcommand add_demo(CLI::App& root) {
   auto options = std::make_shared<DemoOptions>();
   CLI::App* app = root.add_subcommand("demo", "Run the whole pipeline on the bundled data");
   app->add_option("--out", options->out, "Output folder for report.md and its figures")
+      ->capture_default_str();
+  app->add_option("--data", options->data, "Folder of the bundled recordings")
       ->capture_default_str();
   return {app, [options] { return run_demo(*options); }};
 }

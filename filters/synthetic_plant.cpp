@@ -1,0 +1,184 @@
+#include "filters/synthetic_plant.h"
+
+#include <boost/numeric/odeint.hpp>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+
+namespace vnmpc {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+struct Scenario {
+  std::vector<double> y0;
+  double seconds;
+  // Commanded torque as a function of time.
+  std::function<double(double)> torque;
+};
+
+Scenario scenario(const std::string& name, std::mt19937_64& rng) {
+  const double deg = kPi / 180.0;
+  if (name == "identification") {
+    // A multisine on the arm plus pseudo-random levels every 0.4 s joined by raised-cosine ramps
+    // (0.2 s): both joints are excited over a wide range of speeds and angles, and the torque
+    // stays band-limited (a torque step makes the acceleration jump, which no filter follows).
+    std::vector<double> steps;
+    std::uniform_real_distribution<double> amp(-0.25, 0.25);
+    for (int i = 0; i < 40; ++i) steps.push_back(amp(rng));
+    return {{0.0, 0.0, 0.0, 0.0}, 8.0, [steps](double t) {
+              const double multisine = 0.12 * std::sin(2 * kPi * 0.9 * t) +
+                                       0.08 * std::sin(2 * kPi * 2.3 * t + 0.5) +
+                                       0.05 * std::sin(2 * kPi * 4.1 * t + 1.3);
+              const std::size_t k = std::min(steps.size() - 1, static_cast<std::size_t>(t / 0.4));
+              const double into = t - 0.4 * static_cast<double>(k);
+              const double prev = k == 0 ? 0.0 : steps[k - 1];
+              const double blend = into >= 0.2 ? 1.0 : 0.5 - 0.5 * std::cos(kPi * into / 0.2);
+              return multisine + prev + (steps[k] - prev) * blend;
+            }};
+  }
+  if (name == "a") return {{0.0, 0.0, -100 * deg, 0.0}, 4.0, [](double) { return 0.0; }};
+  if (name == "b") return {{0.0, 0.0, 50 * deg, 0.0}, 4.0, [](double) { return 0.0; }};
+  if (name == "c") return {{0.0, 0.0, -90 * deg, 0.0}, 4.0, [](double) { return 0.05; }};
+  if (name == "d") return {{0.0, 0.0, -45 * deg, 0.0}, 4.0, [](double) { return -0.05; }};
+  throw std::invalid_argument("expected scenario identification, a, b, c or d, got '" + name + "'");
+}
+
+std::string num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<std::string> scenario_names() { return {"identification", "a", "b", "c", "d"}; }
+
+SyntheticRecording generate_recording(const std::string& name, const PlantOptions& o) {
+  std::mt19937_64 rng(o.seed);
+  const Scenario sc = scenario(name, rng);
+  SyntheticRecording out;
+  PlantTruth& truth = out.truth;
+  truth.options = o;
+  truth.scenario = name;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (const auto& box : paper_parameters().values)
+    truth.params.push_back(box.lo() + unit(rng) * (box.hi() - box.lo()));
+  const bool fx = !o.ideal;
+  const double c1 = fx ? o.coulomb_arm : 0.0, c2 = fx ? o.coulomb_pendulum : 0.0;
+  const double noise = fx ? o.input_noise : 0.0, jitter = fx ? o.jitter_s : 0.0;
+  const bool lag = fx && o.lag_s > 0.0;
+  const std::vector<double>& p = truth.params;
+
+  // Extra plant terms on top of the model's rigid-body dynamics: Coulomb torques (c1, c2) enter
+  // M [dy2; dy4] = [R1 + t1; R2 + t2], i.e. add M^-1 [t1; t2], solved with the same Cramer form.
+  auto plant_rhs = [&](const std::vector<double>& x, std::vector<double>& dx, double applied) {
+    const double tau = lag ? x[4] : applied;
+    double dy[4];
+    const double u[1] = {tau};
+    FurutaPendulumDynamics::rhs(x.data(), u, p.data(), dy);
+    const double t1 = -c1 * std::tanh(x[1] / 0.01), t2 = -c2 * std::tanh(x[3] / 0.01);
+    const double s = std::sin(x[2]), c = std::cos(x[2]);
+    const double m11 = p[1] + p[0] * s * s, m12 = p[2] * c, m22 = p[3];
+    const double det = m22 * m11 - m12 * m12;
+    dx.assign(x.size(), 0.0);
+    dx[0] = dy[0];
+    dx[1] = dy[1] + (m22 * t1 - m12 * t2) / det;
+    dx[2] = dy[2];
+    dx[3] = dy[3] + (m11 * t2 - m12 * t1) / det;
+    if (lag) dx[4] = (applied - x[4]) / o.lag_s;
+  };
+
+  namespace odeint = boost::numeric::odeint;
+  using State = std::vector<double>;
+  State x = sc.y0;
+  if (lag) x.push_back(sc.torque(0.0));
+  const double dt = 1.0 / o.fs_hz;
+  const int n = static_cast<int>(std::lround(sc.seconds * o.fs_hz)) + 1;
+  const double step = 2 * kPi / o.encoder_cpr;
+  std::uniform_real_distribution<double> jit(-1.0, 1.0);
+  Recording& rec = out.recording;
+  rec.source = name;
+  // Sample times (jittered), then per sample: record, and hold the command (plus its noise)
+  // until the next sample.
+  std::vector<double> times(n);
+  for (int i = 0; i < n; ++i) times[i] = i == 0 ? 0.0 : i * dt + jitter * jit(rng);
+  for (int i = 0; i < n; ++i) {
+    const double ti = times[i];
+    const double command = sc.torque(ti);
+    const double applied = command + noise * jit(rng);
+    rec.t.push_back(ti);
+    rec.y1.push_back(std::floor(x[0] / step) * step);
+    rec.y3.push_back(std::floor(x[2] / step) * step);
+    rec.input.push_back(command);
+    rec.lines.push_back(i + 2);
+    truth.states.push_back({x[0], x[1], x[2], x[3]});
+    State dx;
+    plant_rhs(x, dx, applied);
+    truth.ddy1.push_back(dx[1]);
+    truth.ddy3.push_back(dx[3]);
+    if (i + 1 < n) {
+      auto rhs = [&](const State& s, State& ds, double) { plant_rhs(s, ds, applied); };
+      odeint::integrate_adaptive(
+          odeint::make_controlled(1e-12, 1e-12, odeint::runge_kutta_dopri5<State>()), rhs, x, ti,
+          times[i + 1], 1e-4);
+    }
+  }
+  rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
+  rec.meta.time_uncertainty = jitter;
+  rec.meta.input_uncertainty = noise;
+  rec.meta.actuator = ActuatorKind::kTorque;
+  return out;
+}
+
+std::string meta_json(const RecordingMeta& m) {
+  std::ostringstream out;
+  out << "{\n  \"encoder_cpr_y1\": " << num(m.encoder_cpr_y1)
+      << ",\n  \"encoder_cpr_y3\": " << num(m.encoder_cpr_y3)
+      << ",\n  \"reading_error\": " << num(m.reading_error)
+      << ",\n  \"time_uncertainty\": " << num(m.time_uncertainty)
+      << ",\n  \"input_uncertainty\": " << num(m.input_uncertainty) << ",\n  \"actuator\": \""
+      << to_string(m.actuator) << "\"\n}\n";
+  return out.str();
+}
+
+std::string truth_json(const PlantTruth& t) {
+  const char* names[] = {"mu1", "mu2", "mu3", "mu4", "mug", "fv1", "fv2"};
+  std::ostringstream out;
+  out << "{\n  \"model\": \"furuta-pendulum\",\n  \"scenario\": \"" << t.scenario
+      << "\",\n  \"seed\": " << t.options.seed
+      << ",\n  \"ideal\": " << (t.options.ideal ? "true" : "false") << ",\n  \"parameters\": {";
+  for (std::size_t i = 0; i < t.params.size(); ++i) {
+    out << (i ? ", " : "") << "\"" << names[i] << "\": [" << num(t.params[i]) << ", "
+        << num(t.params[i]) << "]";
+  }
+  const bool fx = !t.options.ideal;
+  out << "},\n  \"effects\": {\"coulomb_arm\": " << num(fx ? t.options.coulomb_arm : 0.0)
+      << ", \"coulomb_pendulum\": " << num(fx ? t.options.coulomb_pendulum : 0.0)
+      << ", \"lag_s\": " << num(fx ? t.options.lag_s : 0.0)
+      << ", \"input_noise\": " << num(fx ? t.options.input_noise : 0.0)
+      << ", \"jitter_s\": " << num(fx ? t.options.jitter_s : 0.0)
+      << ", \"encoder_cpr\": " << num(t.options.encoder_cpr)
+      << ", \"fs_hz\": " << num(t.options.fs_hz) << "}\n}\n";
+  return out.str();
+}
+
+std::string recording_csv(const Recording& rec) {
+  std::ostringstream out;
+  out << "t,y1,y3,tau\n";
+  for (std::size_t i = 0; i < rec.t.size(); ++i) {
+    out << num(rec.t[i]) << ',' << num(rec.y1[i]) << ',' << num(rec.y3[i]) << ','
+        << num(rec.input[i]) << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace vnmpc
