@@ -1,5 +1,6 @@
 #include "filters/synthetic_plant.h"
 
+#include <algorithm>
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <cstdio>
@@ -60,6 +61,33 @@ std::string num(double v) {
 
 }  // namespace
 
+std::string to_string(PlantEffect effect) {
+  switch (effect) {
+    case PlantEffect::kCoulomb:
+      return "coulomb";
+    case PlantEffect::kLag:
+      return "lag";
+    case PlantEffect::kInputNoise:
+      return "input-noise";
+    case PlantEffect::kJitter:
+      return "jitter";
+  }
+  return "?";
+}
+
+PlantEffect parse_plant_effect(const std::string& name) {
+  for (PlantEffect e :
+       {PlantEffect::kCoulomb, PlantEffect::kLag, PlantEffect::kInputNoise, PlantEffect::kJitter}) {
+    if (to_string(e) == name) return e;
+  }
+  throw std::invalid_argument("expected an effect coulomb, lag, input-noise or jitter, got '" +
+                              name + "'");
+}
+
+bool PlantOptions::has(PlantEffect e) const {
+  return !ideal && std::find(effects.begin(), effects.end(), e) != effects.end();
+}
+
 std::vector<std::string> scenario_names() { return {"identification", "a", "b", "c", "d"}; }
 
 SyntheticRecording generate_recording(const std::string& name, const PlantOptions& o) {
@@ -72,10 +100,11 @@ SyntheticRecording generate_recording(const std::string& name, const PlantOption
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (const auto& box : paper_parameters().values)
     truth.params.push_back(box.lo() + unit(rng) * (box.hi() - box.lo()));
-  const bool fx = !o.ideal;
-  const double c1 = fx ? o.coulomb_arm : 0.0, c2 = fx ? o.coulomb_pendulum : 0.0;
-  const double noise = fx ? o.input_noise : 0.0, jitter = fx ? o.jitter_s : 0.0;
-  const bool lag = fx && o.lag_s > 0.0;
+  const bool coulomb = o.has(PlantEffect::kCoulomb);
+  const double c1 = coulomb ? o.coulomb_arm : 0.0, c2 = coulomb ? o.coulomb_pendulum : 0.0;
+  const double noise = o.has(PlantEffect::kInputNoise) ? o.input_noise : 0.0;
+  const double jitter = o.has(PlantEffect::kJitter) ? o.jitter_s : 0.0;
+  const bool lag = o.has(PlantEffect::kLag) && o.lag_s > 0.0;
   const std::vector<double>& p = truth.params;
 
   // Extra plant terms on top of the model's rigid-body dynamics: Coulomb torques (c1, c2) enter
@@ -160,12 +189,13 @@ std::string truth_json(const PlantTruth& t) {
     out << (i ? ", " : "") << "\"" << names[i] << "\": [" << num(t.params[i]) << ", "
         << num(t.params[i]) << "]";
   }
-  const bool fx = !t.options.ideal;
-  out << "},\n  \"effects\": {\"coulomb_arm\": " << num(fx ? t.options.coulomb_arm : 0.0)
-      << ", \"coulomb_pendulum\": " << num(fx ? t.options.coulomb_pendulum : 0.0)
-      << ", \"lag_s\": " << num(fx ? t.options.lag_s : 0.0)
-      << ", \"input_noise\": " << num(fx ? t.options.input_noise : 0.0)
-      << ", \"jitter_s\": " << num(fx ? t.options.jitter_s : 0.0)
+  const PlantOptions& o = t.options;
+  const bool coulomb = o.has(PlantEffect::kCoulomb);
+  out << "},\n  \"effects\": {\"coulomb_arm\": " << num(coulomb ? o.coulomb_arm : 0.0)
+      << ", \"coulomb_pendulum\": " << num(coulomb ? o.coulomb_pendulum : 0.0)
+      << ", \"lag_s\": " << num(o.has(PlantEffect::kLag) ? o.lag_s : 0.0)
+      << ", \"input_noise\": " << num(o.has(PlantEffect::kInputNoise) ? o.input_noise : 0.0)
+      << ", \"jitter_s\": " << num(o.has(PlantEffect::kJitter) ? o.jitter_s : 0.0)
       << ", \"encoder_cpr\": " << num(t.options.encoder_cpr)
       << ", \"fs_hz\": " << num(t.options.fs_hz) << "}\n}\n";
   return out.str();

@@ -20,9 +20,20 @@
 
 namespace vnmpc {
 
+/// The plant's effects beyond encoder quantisation, each switchable.
+enum class PlantEffect { kCoulomb, kLag, kInputNoise, kJitter };
+std::string to_string(PlantEffect effect);
+/// Parses "coulomb", "lag", "input-noise", "jitter"; throws std::invalid_argument otherwise.
+PlantEffect parse_plant_effect(const std::string& name);
+
 struct PlantOptions {
   std::uint64_t seed = 1;
+  /// Only encoder quantisation (overrides `effects`).
   bool ideal = false;
+  /// The effects switched on.
+  std::vector<PlantEffect> effects{PlantEffect::kCoulomb, PlantEffect::kLag,
+                                   PlantEffect::kInputNoise, PlantEffect::kJitter};
+  bool has(PlantEffect e) const;
   double fs_hz = 500.0;
   double encoder_cpr = 8192.0;
   double coulomb_arm = 0.004;        ///< N·m

@@ -23,6 +23,7 @@ struct FilterOptions {
   std::string out;
   std::string format = "spec";
   double encoder_cpr = 0.0;
+  double kt = 0.0, km = -1.0, rm = 0.0;
   DerivativePipelineOptions pipeline;
 };
 
@@ -34,6 +35,9 @@ std::string bound_cells(const Interval& x) {
 int run_filter(const FilterOptions& o) {
   Recording rec = load_recording(o.input, o.format);
   if (o.encoder_cpr > 0.0) rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
+  if (o.kt > 0.0) rec.meta.kt = o.kt;
+  if (o.km >= 0.0) rec.meta.km = o.km;
+  if (o.rm > 0.0) rec.meta.rm = o.rm;
   if (const std::string why = o.pipeline.validate(); !why.empty()) throw UsageError(why);
   const DerivativeEstimate e = estimate_derivatives(rec, o.pipeline);
   std::ostringstream csv;
@@ -139,6 +143,10 @@ Subcommand add_filter(CLI::App& root) {
   app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
   app->add_option("--encoder-cpr", o->encoder_cpr,
                   "Encoder counts per revolution (overrides the sidecar)");
+  app->add_option("--kt", o->kt,
+                  "Motor torque constant (N*m/A), voltage actuator (overrides the sidecar)");
+  app->add_option("--km", o->km, "Motor back-EMF constant (V*s/rad)");
+  app->add_option("--rm", o->rm, "Motor resistance (Ohm)");
   app->add_option("--order", o->pipeline.butter_order, "Butterworth order")->capture_default_str();
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
                   "Butterworth cut-off (Hz); default min(fs/10, 15)");

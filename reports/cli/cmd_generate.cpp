@@ -15,6 +15,7 @@ namespace {
 struct GenerateOptions {
   std::string scenario;
   std::string out;
+  std::vector<std::string> effects;
   PlantOptions plant;
 };
 
@@ -25,7 +26,19 @@ int run_generate(const GenerateOptions& o) {
   }
   if (o.out.size() < 5 || o.out.substr(o.out.size() - 4) != ".csv")
     throw UsageError("--out: expected a .csv path");
-  const SyntheticRecording r = generate_recording(o.scenario, o.plant);
+  PlantOptions plant = o.plant;
+  if (!o.effects.empty()) {
+    plant.effects.clear();
+    for (const auto& name : o.effects) {
+      if (name == "none") continue;
+      try {
+        plant.effects.push_back(parse_plant_effect(name));
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--effects: ") + e.what());
+      }
+    }
+  }
+  const SyntheticRecording r = generate_recording(o.scenario, plant);
   const std::string stem = o.out.substr(0, o.out.size() - 4);
   reports::OutputSet out;
   out.add(o.out, recording_csv(r.recording));
@@ -52,6 +65,10 @@ Subcommand add_generate(CLI::App& root) {
       ->capture_default_str();
   app->add_flag("--ideal", o->plant.ideal,
                 "Only encoder quantisation: no Coulomb friction, lag, jitter, input noise");
+  app->add_option(
+         "--effects", o->effects,
+         "Plant effects on (comma list of coulomb,lag,input-noise,jitter, or none); default all")
+      ->delimiter(',');
   app->add_option("--fs", o->plant.fs_hz, "Sampling rate (Hz)")->capture_default_str();
   return {app, [o] { return run_generate(*o); }};
 }
