@@ -107,22 +107,20 @@ SyntheticRecording generate_recording(const std::string& name, const PlantOption
   const bool lag = o.has(PlantEffect::kLag) && o.lag_s > 0.0;
   const std::vector<double>& p = truth.params;
 
-  // Extra plant terms on top of the model's rigid-body dynamics: Coulomb torques (c1, c2) enter
-  // M [dy2; dy4] = [R1 + t1; R2 + t2], i.e. add M^-1 [t1; t2], solved with the same Cramer form.
+  // The model's rigid-body equations M [ddy1; ddy3] = R, with the plant's Coulomb torques added
+  // to R and the applied torque taken from the lag state.
   auto plant_rhs = [&](const std::vector<double>& x, std::vector<double>& dx, double applied) {
-    const double tau = lag ? x[4] : applied;
-    double dy[4];
-    const double u[1] = {tau};
-    FurutaPendulumDynamics::rhs(x.data(), u, p.data(), dy);
-    const double t1 = -c1 * std::tanh(x[1] / 0.01), t2 = -c2 * std::tanh(x[3] / 0.01);
-    const double s = std::sin(x[2]), c = std::cos(x[2]);
-    const double m11 = p[1] + p[0] * s * s, m12 = p[2] * c, m22 = p[3];
-    const double det = m22 * m11 - m12 * m12;
+    const double u[1] = {lag ? x[4] : applied};
+    double m[3], r[2];
+    FurutaPendulumDynamics::mechanics(x.data(), u, p.data(), m, r);
+    r[0] -= c1 * std::tanh(x[1] / 0.01);
+    r[1] -= c2 * std::tanh(x[3] / 0.01);
+    const double det = m[2] * m[0] - m[1] * m[1];
     dx.assign(x.size(), 0.0);
-    dx[0] = dy[0];
-    dx[1] = dy[1] + (m22 * t1 - m12 * t2) / det;
-    dx[2] = dy[2];
-    dx[3] = dy[3] + (m11 * t2 - m12 * t1) / det;
+    dx[0] = x[1];
+    dx[1] = (m[2] * r[0] - m[1] * r[1]) / det;
+    dx[2] = x[3];
+    dx[3] = (m[0] * r[1] - m[1] * r[0]) / det;
     if (lag) dx[4] = (applied - x[4]) / o.lag_s;
   };
 

@@ -25,30 +25,46 @@ struct FurutaPendulumDynamics {
             {"mug", "kg*m^2/s^2"}, {"fv1", "N*m*s/rad"}, {"fv2", "N*m*s/rad"}};
   }
 
-  /// M(y3) [dy2; dy4] = [R1; R2], solved by Cramer's rule with the one determinant Delta.
+  /// The equations, once: the mass matrix M(y3) (symmetric 2x2: m11, m12, m22) and the right-hand
+  /// side R = (R1, R2) of M [ddy1; ddy3] = R, with ddy1 = dy2 and ddy3 = dy4.
   template <class T>
-  static void rhs(const T* y, const T* u, const T* p, T* dy) {
+  static void mechanics(const T* y, const T* u, const T* p, T* m, T* r) {
     using std::cos;
     using std::sin;
     const T& mu1 = p[kMu1];
-    const T& mu2 = p[kMu2];
-    const T& mu3 = p[kMu3];
-    const T& mu4 = p[kMu4];
     const T s = sin(y[kPendulumAngle]);
     const T c = cos(y[kPendulumAngle]);
     const T gamma1 = u[0] - p[kFv1] * y[kArmSpeed];
     const T gamma2 = -(p[kFv2] * y[kPendulumSpeed]);
-    const T m11 = mu2 + mu1 * (s * s);
-    const T m12 = mu3 * c;
-    const T delta = mu4 * m11 - m12 * m12;
+    m[0] = p[kMu2] + mu1 * (s * s);
+    m[1] = p[kMu3] * c;
+    m[2] = p[kMu4];
     // sin(2 y3) = 2 s c
-    const T r1 = mu3 * s * (y[kPendulumSpeed] * y[kPendulumSpeed]) -
-                 T(2.0) * mu1 * s * c * y[kArmSpeed] * y[kPendulumSpeed] + gamma1;
-    const T r2 = mu1 * s * c * (y[kArmSpeed] * y[kArmSpeed]) + gamma2 - p[kMug] * s;
+    r[0] = p[kMu3] * s * (y[kPendulumSpeed] * y[kPendulumSpeed]) -
+           T(2.0) * mu1 * s * c * y[kArmSpeed] * y[kPendulumSpeed] + gamma1;
+    r[1] = mu1 * s * c * (y[kArmSpeed] * y[kArmSpeed]) + gamma2 - p[kMug] * s;
+  }
+
+  /// dy = f(y, u, p): M [dy2; dy4] = R solved by Cramer's rule with the one determinant Delta.
+  template <class T>
+  static void rhs(const T* y, const T* u, const T* p, T* dy) {
+    T m[3], r[2];
+    mechanics(y, u, p, m, r);
+    const T delta = m[2] * m[0] - m[1] * m[1];
     dy[kArmAngle] = y[kArmSpeed];
-    dy[kArmSpeed] = (mu4 * r1 - m12 * r2) / delta;
+    dy[kArmSpeed] = (m[2] * r[0] - m[1] * r[1]) / delta;
     dy[kPendulumAngle] = y[kPendulumSpeed];
-    dy[kPendulumSpeed] = (m11 * r2 - m12 * r1) / delta;
+    dy[kPendulumSpeed] = (m[0] * r[1] - m[1] * r[0]) / delta;
+  }
+
+  /// The inverse dynamic model (SPEC §2): e = M [ddy1; ddy3] - R, zero on every true trajectory;
+  /// linear in p. `y` = (y1, y2, y3, y4), `dd` = (ddy1, ddy3).
+  template <class T>
+  static void inverse_dynamics(const T* y, const T* dd, const T* u, const T* p, T* e) {
+    T m[3], r[2];
+    mechanics(y, u, p, m, r);
+    e[0] = m[0] * dd[0] + m[1] * dd[1] - r[0];
+    e[1] = m[1] * dd[0] + m[2] * dd[1] - r[1];
   }
 };
 
