@@ -132,8 +132,10 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
     const double tail_rel = 2 * kTail;  // truncated tails, relative to ||g||_1 times the data scale
     const double time_err = rec.meta.time_uncertainty;
     const double gain_q = mass, gain_dq = l1(g1), gain_ddq = l1(g2);
-    auto joint = [&](const std::vector<double>& raw, double delta, JointEstimate& je) {
-      const std::vector<double> x(raw.begin() + begin, raw.begin() + end);
+    auto joint = [&](const std::vector<double>& raw, double delta, double offset,
+                     JointEstimate& je) {
+      std::vector<double> x(raw.begin() + begin, raw.begin() + end);
+      for (double& v : x) v += offset;  // centre the reading error (floor convention)
       double scale = 0.0;
       for (double v : x) scale = std::max(scale, std::fabs(v));
       const std::vector<double> q = sosfiltfilt(sos, x);
@@ -157,8 +159,8 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
         je.ddq.push_back(Interval(ddq[i]) + Interval(-rddq, rddq));
       }
     };
-    joint(rec.y1, rec.meta.angle_error_y1(), out.y1);
-    joint(rec.y3, rec.meta.angle_error_y3(), out.y3);
+    joint(rec.y1, rec.meta.angle_error_y1(), rec.meta.angle_offset_y1(), out.y1);
+    joint(rec.y3, rec.meta.angle_error_y3(), rec.meta.angle_offset_y3(), out.y3);
     for (int i = margin; i < n - margin; ++i) {
       out.t.push_back(rec.t[begin + i]);
       out.index.push_back(begin + i);

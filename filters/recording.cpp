@@ -33,12 +33,44 @@ ActuatorKind parse_actuator(const std::string& name) {
                               "'");
 }
 
+std::string to_string(EncoderConvention c) {
+  switch (c) {
+    case EncoderConvention::kUnknown:
+      return "unknown";
+    case EncoderConvention::kFloor:
+      return "floor";
+    case EncoderConvention::kNearest:
+      return "nearest";
+  }
+  return "?";
+}
+
+EncoderConvention parse_encoder_convention(const std::string& name) {
+  if (name == "unknown") return EncoderConvention::kUnknown;
+  if (name == "floor") return EncoderConvention::kFloor;
+  if (name == "nearest") return EncoderConvention::kNearest;
+  throw std::invalid_argument("expected encoder_convention unknown, floor or nearest, got '" +
+                              name + "'");
+}
+
+namespace {
+double count_error(double cpr, EncoderConvention c) {
+  const double step = 2 * std::numbers::pi / cpr;
+  return c == EncoderConvention::kUnknown ? step : 0.5 * step;
+}
+double count_offset(double cpr, EncoderConvention c) {
+  return c == EncoderConvention::kFloor ? std::numbers::pi / cpr : 0.0;
+}
+}  // namespace
+
 double RecordingMeta::angle_error_y1() const {
-  return 2 * std::numbers::pi / encoder_cpr_y1 + reading_error;
+  return count_error(encoder_cpr_y1, convention) + reading_error;
 }
 double RecordingMeta::angle_error_y3() const {
-  return 2 * std::numbers::pi / encoder_cpr_y3 + reading_error;
+  return count_error(encoder_cpr_y3, convention) + reading_error;
 }
+double RecordingMeta::angle_offset_y1() const { return count_offset(encoder_cpr_y1, convention); }
+double RecordingMeta::angle_offset_y3() const { return count_offset(encoder_cpr_y3, convention); }
 
 namespace {
 
@@ -111,6 +143,15 @@ RecordingMeta read_meta(const std::string& path) {
   number("kt", meta.kt, true);
   number("km", meta.km, false);
   number("rm", meta.rm, true);
+  if (j.contains("encoder_convention")) {
+    if (!j["encoder_convention"].is_string())
+      throw CsvError(path + ":1:1: expected a string for \"encoder_convention\"");
+    try {
+      meta.convention = parse_encoder_convention(j["encoder_convention"].get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw CsvError(path + ":1:1: " + e.what());
+    }
+  }
   if (j.contains("actuator")) {
     if (!j["actuator"].is_string())
       throw CsvError(path + ":1:1: expected a string for \"actuator\"");
@@ -163,8 +204,12 @@ Recording import_qube_servo2(const std::string& path) {
   for (std::size_t i = 0; i < table.rows.size(); ++i) {
     const auto& row = table.rows[i];
     r.input.push_back(row[0]);
-    r.y1.push_back(row[1]);
-    r.y3.push_back(row[2] - std::numbers::pi);
+    // Signs checked from the data: with theta and alpha as recorded, the least-squares IDM fit
+    // returns every parameter negative, which is the model's symmetry (y, tau) -> (-y, -tau): the
+    // recorded angles count against the motor's positive torque. Hence y1 = -theta and
+    // y3 = pi - alpha (hanging = 0).
+    r.y1.push_back(-row[1]);
+    r.y3.push_back(std::numbers::pi - row[2]);
     r.t.push_back(row[3]);
     r.lines.push_back(table.lines[i]);
   }

@@ -5,6 +5,7 @@
 //
 //   {"encoder_cpr": 8192,            counts per revolution of both encoders
 //    "encoder_cpr_y1": 8192, "encoder_cpr_y3": 8192,   (per joint, optional)
+//    "encoder_convention": "unknown",  unknown | floor | nearest (see EncoderConvention)
 //    "reading_error": 0,             extra error of a recorded angle beyond one count (rad),
 //                                    e.g. 5e-7 for angles rounded to 6 decimals
 //    "time_uncertainty": 0,          time-stamp uncertainty (s)
@@ -23,6 +24,12 @@
 namespace vnmpc {
 
 enum class ActuatorKind { kTorque, kMotorSpeed, kVoltage };
+
+/// How an encoder count relates to the true angle: unknown (within one count either side, the
+/// sound default), floor (true angle in [reading, reading + step)), nearest (within half a step).
+enum class EncoderConvention { kUnknown, kFloor, kNearest };
+std::string to_string(EncoderConvention c);
+EncoderConvention parse_encoder_convention(const std::string& name);
 std::string to_string(ActuatorKind kind);
 /// Throws std::invalid_argument listing the accepted names.
 ActuatorKind parse_actuator(const std::string& name);
@@ -31,14 +38,19 @@ struct RecordingMeta {
   double encoder_cpr_y1 = 8192.0;
   double encoder_cpr_y3 = 8192.0;
   double reading_error = 0.0;
+  EncoderConvention convention = EncoderConvention::kUnknown;
   double time_uncertainty = 0.0;
   double input_uncertainty = 0.0;
   ActuatorKind actuator = ActuatorKind::kTorque;
   double kt = 0.042, km = 0.042, rm = 8.4;  // DC motor (voltage actuator)
 
-  /// Bound of |true angle - reading| for each joint (rad): one count plus reading_error.
+  /// Bound of |true angle - (reading + angle_offset)| for each joint (rad): one count (unknown
+  /// convention) or half a count (floor, nearest), plus reading_error.
   double angle_error_y1() const;
   double angle_error_y3() const;
+  /// What to add to a reading to centre the error interval (half a count for floor).
+  double angle_offset_y1() const;
+  double angle_offset_y3() const;
 };
 
 struct Recording {
@@ -55,8 +67,10 @@ struct Recording {
 Recording read_recording(const std::string& path);
 
 /// Imports a Quanser QUBE-Servo 2 file of shared/data/qube-servo2 (no header; columns voltage,
-/// theta, alpha, timestamp, thetad, alphad). y1 = theta, y3 = alpha - pi (hanging = 0), input =
-/// voltage; 2048 counts/rev, angles rounded to 1e-6 rad (reading_error 5e-7).
+/// theta, alpha, timestamp, thetad, alphad). y1 = -theta, y3 = pi - alpha (hanging = 0; the
+/// signs are the ones for which the positive voltage drives y1 forward, checked from the data by
+/// the identification), input = voltage; 2048 counts/rev, angles rounded to 1e-6 rad
+/// (reading_error 5e-7).
 Recording import_qube_servo2(const std::string& path);
 
 /// Reads with the named format ("spec" or "qube-servo2").

@@ -160,6 +160,7 @@ SyntheticRecording generate_recording(const std::string& name, const PlantOption
     }
   }
   rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
+  rec.meta.convention = EncoderConvention::kFloor;
   rec.meta.time_uncertainty = jitter;
   rec.meta.input_uncertainty = noise;
   rec.meta.actuator = ActuatorKind::kTorque;
@@ -169,7 +170,8 @@ SyntheticRecording generate_recording(const std::string& name, const PlantOption
 std::string meta_json(const RecordingMeta& m) {
   std::ostringstream out;
   out << "{\n  \"encoder_cpr_y1\": " << num(m.encoder_cpr_y1)
-      << ",\n  \"encoder_cpr_y3\": " << num(m.encoder_cpr_y3)
+      << ",\n  \"encoder_cpr_y3\": " << num(m.encoder_cpr_y3) << ",\n  \"encoder_convention\": \""
+      << to_string(m.convention) << "\""
       << ",\n  \"reading_error\": " << num(m.reading_error)
       << ",\n  \"time_uncertainty\": " << num(m.time_uncertainty)
       << ",\n  \"input_uncertainty\": " << num(m.input_uncertainty) << ",\n  \"actuator\": \""

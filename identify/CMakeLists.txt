@@ -1,4 +1,9 @@
 # SIVIA with forward-backward contractors and the Ceres least-squares fit.
-add_library(vnmpc_identify INTERFACE)
+add_library(vnmpc_identify STATIC
+  idm_data.cpp
+  sivia.cpp
+  lsmi.cpp
+)
 add_library(vnmpc::identify ALIAS vnmpc_identify)
-target_link_libraries(vnmpc_identify INTERFACE vnmpc::model vnmpc::filters)
+target_include_directories(vnmpc_identify PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vnmpc_identify PUBLIC vnmpc::model vnmpc::filters Ceres::ceres TBB::tbb)

@@ -16,6 +16,7 @@ add_executable(vnmpc
   cli/cmd_bench.cpp
   cli/cmd_filter.cpp
   cli/cmd_generate.cpp
+  cli/cmd_identify.cpp
 )
 target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"
   VNMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -22,6 +22,8 @@ target_compile_definitions(butterworth_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURR
 vnmpc_test(derivative_pipeline_test SOURCES filters/derivative_pipeline_test.cpp LIBS vnmpc::filters)
 target_compile_definitions(derivative_pipeline_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 vnmpc_test(synthetic_plant_test SOURCES filters/synthetic_plant_test.cpp LIBS vnmpc::filters)
+vnmpc_test(identify_test SOURCES identify/identify_test.cpp LIBS vnmpc::identify)
+target_compile_definitions(identify_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 vnmpc_test(remez_test SOURCES filters/remez_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)
 target_compile_definitions(remez_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/filters/fixtures")
 

@@ -37,6 +37,7 @@ Subcommand add_bench(CLI::App& root);
 Subcommand add_filter(CLI::App& root);
 Subcommand add_dsp(CLI::App& root);
 Subcommand add_generate(CLI::App& root);
+Subcommand add_identify(CLI::App& root);
 
 /// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
 /// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.

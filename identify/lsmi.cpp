@@ -1,0 +1,71 @@
+#include "identify/lsmi.h"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+
+namespace vnmpc {
+
+namespace {
+
+// One IDM equation of one sample, on the model's own templated inverse dynamics.
+struct IdmCost {
+  std::vector<double> center;  // y1 y2 y3 y4 ddy1 ddy3 tau
+  int equation;
+  std::vector<double> scale;
+  template <class T>
+  bool operator()(const T* x, T* residual) const {
+    T p[7], y[6], u[1], e[2];
+    for (int j = 0; j < 7; ++j) p[j] = x[j] * scale[j];
+    for (int i = 0; i < 6; ++i) y[i] = T(center[i]);
+    u[0] = T(center[6]);
+    FurutaPendulumDynamics::inverse_dynamics(y, y + 4, u, p, e);
+    residual[0] = e[equation];
+    return true;
+  }
+};
+
+}  // namespace
+
+LsmiResult lsmi_pendulum(const IdmData& data, const LsmiOptions& options) {
+  std::vector<double> scale = options.scale;
+  if (scale.empty()) {
+    for (const auto& v : paper_parameters().values) scale.push_back(v.mid());
+  }
+  std::vector<double> x(7, 1.0);
+  ceres::Problem problem;
+  for (const IdmRow& row : data.rows) {
+    auto* cost = new ceres::AutoDiffCostFunction<IdmCost, 1, 7>(
+        new IdmCost{row.center, row.equation, scale});
+    problem.AddResidualBlock(cost, nullptr, x.data());  // the problem owns the cost
+  }
+  ceres::Solver::Options so;
+  so.max_num_iterations = options.max_iterations;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  LsmiResult r;
+  r.converged = summary.IsSolutionUsable();
+  r.report = summary.BriefReport();
+  r.residuals = static_cast<int>(data.rows.size());
+  for (int j = 0; j < 7; ++j) r.p.push_back(x[j] * scale[j]);
+  const double rss = 2.0 * summary.final_cost;
+  const int dof = std::max(1, r.residuals - 7);
+  r.rms_residual = std::sqrt(rss / r.residuals);
+  ceres::Covariance::Options co;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks{{x.data(), x.data()}};
+  r.std.assign(7, std::nan(""));
+  if (covariance.Compute(blocks, &problem)) {
+    double cov[49];
+    covariance.GetCovarianceBlock(x.data(), x.data(), cov);
+    for (int j = 0; j < 7; ++j) r.std[j] = std::sqrt(cov[j * 7 + j] * rss / dof) * scale[j];
+  }
+  return r;
+}
+
+}  // namespace vnmpc

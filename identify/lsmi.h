@@ -1,0 +1,30 @@
+#pragma once
+// LSMI: the classical least-squares fit of the same inverse dynamic model (Ceres), at the centres
+// of the measurement boxes. A point estimate with standard deviations, no guarantee.
+
+#include <string>
+#include <vector>
+
+#include "identify/idm_data.h"
+
+namespace vnmpc {
+
+struct LsmiOptions {
+  /// Parameter scales (the unknowns are p / scale); empty: the paper's box midpoints.
+  std::vector<double> scale;
+  int max_iterations = 50;
+};
+
+struct LsmiResult {
+  std::vector<double> p;
+  std::vector<double> std;  ///< standard deviations (sigma^2 (J^T J)^-1, sigma^2 = RSS / (N - k))
+  double rms_residual = 0.0;
+  int residuals = 0;
+  bool converged = false;
+  std::string report;  ///< Ceres' brief report
+};
+
+/// Fits the Furuta pendulum's IDM (FurutaPendulumDynamics::inverse_dynamics on ceres::Jet).
+LsmiResult lsmi_pendulum(const IdmData& data, const LsmiOptions& options = {});
+
+}  // namespace vnmpc

@@ -1,0 +1,174 @@
+// vnmpc identify: SIVIA and LSMI on one or more recordings (jointly), SPEC §4.
+
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/recording.h"
+#include "identify/idm_data.h"
+#include "identify/lsmi.h"
+#include "identify/sivia.h"
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+#include "reports/cli/cli_common.h"
+#include "reports/output_files.h"
+#include "reports/tables.h"
+
+namespace vnmpc::cli {
+
+namespace {
+
+struct IdentifyOptions {
+  std::vector<std::string> recordings;
+  std::string out;
+  std::string format = "spec";
+  double encoder_cpr = 0.0;
+  std::vector<double> model_error{0.002, 0.0005};
+  std::string prior;
+  SiviaOptions sivia;
+  DerivativePipelineOptions pipeline;
+};
+
+std::string point_json(double v) { return reports::fmt(v, 17); }
+
+int run_identify(IdentifyOptions o) {
+  FurutaPendulum model;
+  if (o.model_error.size() == 1) o.model_error.push_back(o.model_error[0]);
+  if (o.model_error.size() != 2 || o.model_error[0] < 0 || o.model_error[1] < 0) {
+    throw UsageError(
+        "--model-error: expected one or two non-negative values (N*m), arm and pendulum equations");
+  }
+  o.sivia.eps = o.model_error;
+  if (const std::string why = o.sivia.validate(); !why.empty()) throw UsageError(why);
+  IdmData data;
+  for (const auto& path : o.recordings) {
+    Recording rec = load_recording(path, o.format);
+    if (o.encoder_cpr > 0.0) rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
+    const DerivativeEstimate est = estimate_derivatives(rec, o.pipeline);
+    append_pendulum_idm(rec, est, data);
+    status("identify: " + path + ": " + std::to_string(est.t.size()) + " samples");
+  }
+  // Prior: all parameters are physically non-negative; default [0, 10 x the paper's upper bounds].
+  ParamBox prior;
+  if (o.prior.empty()) {
+    for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  } else {
+    prior = load_parameter_set(o.prior, model).values;
+  }
+  const LsmiResult lsmi = lsmi_pendulum(data);
+  status("identify: LSMI " + lsmi.report);
+  SiviaSummary summary;
+  const Paving paving = sivia(data, prior, o.sivia, summary, [](int boxes) {
+    if (boxes % 4096 == 0) status("identify: SIVIA " + std::to_string(boxes) + " boxes ...");
+  });
+  const ParamBox hull = paving.hull();
+  const ParameterSet paper = paper_parameters();
+  const auto& names = data.param_names;
+
+  nlohmann::json sj;
+  sj["model"] = model.name();
+  sj["status"] = to_string(summary.status);
+  sj["eps"] = o.model_error;
+  sj["eps_note"] =
+      "model-error allowance per IDM equation (N*m); measurement errors enter as interval "
+      "regressors";
+  sj["precision"] = o.sivia.precision;
+  sj["boxes"] = {{"processed", summary.boxes_processed},
+                 {"inside", summary.inside},
+                 {"boundary", summary.boundary},
+                 {"outside", summary.outside}};
+  sj["rows"] = data.rows.size();
+  sj["seconds"] = summary.seconds;
+  nlohmann::json sp = nlohmann::json::object();
+  for (std::size_t j = 0; j < hull.size(); ++j) {
+    sp[names[j]] = {format_bound(hull[j].lo(), false), format_bound(hull[j].hi(), true)};
+  }
+  sj["parameters"] = sp;
+  nlohmann::json lj;
+  lj["model"] = model.name();
+  nlohmann::json lp = nlohmann::json::object(), ls = nlohmann::json::object();
+  for (std::size_t j = 0; j < lsmi.p.size(); ++j) {
+    lp[names[j]] = {lsmi.p[j], lsmi.p[j]};
+    ls[names[j]] = lsmi.std[j];
+  }
+  lj["parameters"] = lp;
+  lj["std"] = ls;
+  lj["rms_residual"] = lsmi.rms_residual;
+  // Table 1 layout.
+  std::vector<std::vector<std::string>> rows;
+  std::ostringstream csv;
+  csv << "symbol,unit,sivia_lo,sivia_hi,lsmi,lsmi_std,paper_lo,paper_hi\n";
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    const std::string box = hull.empty() ? "empty" : to_string(hull[j], 6);
+    rows.push_back({names[j], model.params()[j].unit, box,
+                    reports::fmt(lsmi.p[j], 6) + " ± " + reports::fmt(lsmi.std[j], 2),
+                    to_string(paper.values[j], 6)});
+    csv << names[j] << ',' << model.params()[j].unit << ','
+        << (hull.empty() ? "nan" : format_bound(hull[j].lo(), false)) << ','
+        << (hull.empty() ? "nan" : format_bound(hull[j].hi(), true)) << ',' << point_json(lsmi.p[j])
+        << ',' << reports::fmt(lsmi.std[j], 6) << ',' << format_bound(paper.values[j].lo(), false)
+        << ',' << format_bound(paper.values[j].hi(), true) << '\n';
+  }
+  std::ostringstream md;
+  md << "# Identified parameters (Table 1 layout)\n\n"
+     << reports::markdown_table(
+            {"symbol", "unit", "SIVIA interval enclosure", "LSMI (± 1 std)", "paper (Table 1)"},
+            rows)
+     << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
+     << " boxes (" << summary.inside << " inside, " << summary.boundary << " boundary, "
+     << summary.outside << " outside) in " << reports::fmt(summary.seconds, 3)
+     << " s; model-error allowance eps = " << o.model_error[0] << ", " << o.model_error[1]
+     << " N*m; " << data.rows.size() << " IDM rows.\n";
+  std::vector<std::filesystem::path> inputs(o.recordings.begin(), o.recordings.end());
+  reports::OutputSet out(inputs);
+  const std::filesystem::path dir(o.out);
+  out.add(dir / "sivia.json", sj.dump(2) + "\n");
+  out.add(dir / "lsmi.json", lj.dump(2) + "\n");
+  out.add(dir / "table1.md", md.str());
+  out.add(dir / "table1.csv", csv.str());
+  out.commit();
+  status("identify: SIVIA " + to_string(summary.status) + " -> " + (dir / "sivia.json").string());
+  if (summary.status == SiviaStatus::kInconsistent) {
+    std::ostringstream why;
+    why << "inconsistent: " << summary.message << "; most violated at the LSMI estimate:";
+    for (const auto& [distance, row] : most_violated(data, lsmi.p, o.model_error, 3)) {
+      why << ' ' << row->source << " t=" << reports::fmt(row->t, 6) << " eq" << row->equation + 1
+          << " by " << reports::fmt(distance, 3) << " N*m;";
+    }
+    throw CannotDo(why.str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+Subcommand add_identify(CLI::App& root) {
+  auto o = std::make_shared<IdentifyOptions>();
+  CLI::App* app =
+      root.add_subcommand("identify", "Guaranteed (SIVIA) and least-squares (LSMI) identification");
+  app->add_option("recordings", o->recordings, "Recordings, identified jointly")->required();
+  app->add_option("--out", o->out, "Output folder: sivia.json, lsmi.json, table1.md, table1.csv")
+      ->required();
+  app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
+  app->add_option("--encoder-cpr", o->encoder_cpr,
+                  "Encoder counts per revolution (overrides the sidecar)");
+  app->add_option("--model-error", o->model_error,
+                  "Model-error allowance (N*m): one value, or arm and pendulum")
+      ->delimiter(',');
+  app->add_option("--prior", o->prior,
+                  "Prior parameter box (JSON or 'paper'); default [0, 10 x paper upper bounds]");
+  app->add_option("--cutoff", o->pipeline.cutoff_hz,
+                  "Butterworth cut-off of the filters (Hz); default min(fs/10, 15)");
+  app->add_option("--precision", o->sivia.precision,
+                  "Relative box size below which SIVIA stops bisecting")
+      ->capture_default_str();
+  app->add_option("--max-boxes", o->sivia.max_boxes, "SIVIA box limit")->capture_default_str();
+  app->add_option("--max-seconds", o->sivia.max_seconds, "SIVIA time limit (s)")
+      ->capture_default_str();
+  return {app, [o] { return run_identify(*o); }};
+}
+
+}  // namespace vnmpc::cli

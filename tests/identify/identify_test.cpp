@@ -1,0 +1,204 @@
+// Identification: the IDM rows, the contractors, SIVIA and LSMI, against synthetic truth; and
+// the real QUBE recordings (skipped where ../shared/data is absent).
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/synthetic_plant.h"
+#include "identify/idm_data.h"
+#include "identify/lsmi.h"
+#include "identify/sivia.h"
+
+namespace vnmpc {
+namespace {
+
+struct Case {
+  SyntheticRecording rec;
+  IdmData data;
+};
+
+Case make_case(std::uint64_t seed, bool ideal) {
+  PlantOptions o;
+  o.seed = seed;
+  o.ideal = ideal;
+  Case c{generate_recording("identification", o), {}};
+  const DerivativeEstimate e = estimate_derivatives(c.rec.recording);
+  append_pendulum_idm(c.rec.recording, e, c.data);
+  return c;
+}
+
+// Largest distance of a row's residual at p from 0, per equation: the model error p needs.
+std::array<double, 2> needed_eps(const IdmData& data, const std::vector<double>& p) {
+  std::array<double, 2> worst{0.0, 0.0};
+  for (const auto& [d, row] : most_violated(data, p, {0.0, 0.0}, data.rows.size())) {
+    worst[row->equation] = std::max(worst[row->equation], d);
+  }
+  return worst;
+}
+
+TEST(Identify, IdmRowsHoldTheTruthOnTheIdealPlant) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const Case c = make_case(seed, true);
+    const auto eps = needed_eps(c.data, c.rec.truth.params);
+    std::printf(
+        "[figure] seed %llu ideal plant: %zu IDM rows, model error needed at the truth %.3g, %.3g "
+        "N*m\n",
+        static_cast<unsigned long long>(seed), c.data.rows.size(), eps[0], eps[1]);
+    EXPECT_EQ(eps[0], 0.0);
+    EXPECT_EQ(eps[1], 0.0);
+  }
+}
+
+TEST(Identify, RichPlantTruthIsCoveredWithinTheDefaultModelError) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const Case c = make_case(seed, false);
+    const auto eps = needed_eps(c.data, c.rec.truth.params);
+    std::printf(
+        "[figure] rich plant seed %llu (Coulomb, lag, noise, jitter): model error needed at the "
+        "truth %.3g, %.3g N*m\n",
+        static_cast<unsigned long long>(seed), eps[0], eps[1]);
+    EXPECT_LE(eps[0], 0.002);  // the default --model-error
+    EXPECT_LE(eps[1], 0.0005);
+    const LsmiResult l = lsmi_pendulum(c.data);
+    for (std::size_t j = 0; j < l.p.size(); ++j) {
+      std::printf("[figure]   LSMI bias %s %+.1f %%\n", c.data.param_names[j].c_str(),
+                  100 * (l.p[j] / c.rec.truth.params[j] - 1));
+    }
+  }
+}
+
+TEST(Identify, LsmiIsWithinThreePercentOnTheIdealPlant) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const Case c = make_case(seed, true);
+    const LsmiResult l = lsmi_pendulum(c.data);
+    ASSERT_TRUE(l.converged) << l.report;
+    double worst = 0.0;
+    for (std::size_t j = 0; j < l.p.size(); ++j) {
+      const double err = std::fabs(l.p[j] / c.rec.truth.params[j] - 1.0);
+      worst = std::max(worst, err);
+      EXPECT_LE(err, 0.03) << c.data.param_names[j] << " seed " << seed;
+    }
+    std::printf("[figure] LSMI ideal plant seed %llu: worst relative error %.2f %%\n",
+                static_cast<unsigned long long>(seed), 100 * worst);
+  }
+}
+
+TEST(Identify, ContractorsNeverRemoveTheTruth) {
+  const Case c = make_case(2, true);
+  const std::vector<double> eps{0.0005, 0.0005};
+  const IdmContractor rows(c.data, eps);
+  const PreconditionedIdmContractor combined(c.data, eps);
+  std::mt19937_64 rng(7);
+  int contracted = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    ParamBox box;
+    for (double t : c.rec.truth.params) {
+      const double lo = t * std::uniform_real_distribution<double>(0.3, 1.0)(rng);
+      const double hi = t * std::uniform_real_distribution<double>(1.0, 2.0)(rng);
+      box.emplace_back(lo, hi);
+    }
+    const ParamBox before = box;
+    combined.contract(box);
+    rows.contract(box);
+    for (std::size_t j = 0; j < box.size(); ++j) {
+      ASSERT_TRUE(box[j].contains(c.rec.truth.params[j]))
+          << "trial " << trial << " " << c.data.param_names[j];
+      contracted += box[j].width() < 0.99 * before[j].width();
+    }
+  }
+  EXPECT_GT(contracted, 0);  // they do something
+}
+
+TEST(Identify, SiviaEnclosesTheTruthOnSeveralSeeds) {
+  for (std::uint64_t seed : {1, 2}) {
+    const Case c = make_case(seed, true);
+    ParamBox prior;
+    for (double t : c.rec.truth.params) prior.emplace_back(0.6 * t, 1.5 * t);
+    SiviaOptions o;
+    o.eps = {0.001, 0.0005};
+    o.max_boxes = 400;
+    SiviaSummary summary;
+    const Paving paving = sivia(c.data, prior, o, summary);
+    const ParamBox hull = paving.hull();
+    ASSERT_EQ(hull.size(), prior.size());
+    bool narrower = false;
+    for (std::size_t j = 0; j < hull.size(); ++j) {
+      EXPECT_TRUE(hull[j].contains(c.rec.truth.params[j]))
+          << c.data.param_names[j] << " seed " << seed;
+      narrower |= hull[j].width() < 0.9 * prior[j].width();
+    }
+    EXPECT_TRUE(narrower) << "SIVIA did not shrink the prior at all";
+    std::printf(
+        "[figure] SIVIA seed %llu: %s, %d boxes, hull/prior width fv1 %.2f mu2 %.2f mug %.2f\n",
+        static_cast<unsigned long long>(seed), to_string(summary.status).c_str(),
+        summary.boxes_processed, hull[5].width() / prior[5].width(),
+        hull[1].width() / prior[1].width(), hull[4].width() / prior[4].width());
+  }
+}
+
+TEST(Identify, InconsistentDataIsAnAnswer) {
+  Case c = make_case(1, true);
+  for (auto& row : c.data.rows) row.b = row.b + Interval(5.0);  // a torque offset no p explains
+  ParamBox prior;
+  for (double t : c.rec.truth.params) prior.emplace_back(0.5 * t, 2 * t);
+  SiviaOptions o;
+  SiviaSummary summary;
+  const Paving paving = sivia(c.data, prior, o, summary);
+  EXPECT_EQ(summary.status, SiviaStatus::kInconsistent);
+  EXPECT_TRUE(paving.hull().empty());
+  EXPECT_FALSE(most_violated(c.data, c.rec.truth.params, o.eps, 3).empty());
+}
+
+TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {
+  const std::filesystem::path dir =
+      std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
+  IdmData data;
+  std::vector<double> periods;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const Recording rec = import_qube_servo2(entry.path().string());
+    append_pendulum_idm(rec, estimate_derivatives(rec), data);
+    if (entry.path().filename().string().rfind("fall", 0) != 0) continue;
+    // The free swing's period from upward zero crossings of y3 in the last 60 % of a fall.
+    std::vector<double> ups;
+    const std::size_t n = rec.t.size();
+    for (std::size_t i = n * 4 / 10; i + 1 < n; ++i) {
+      if (rec.y3[i] < 0 && rec.y3[i + 1] >= 0) ups.push_back(rec.t[i]);
+    }
+    if (ups.size() > 2)
+      periods.push_back((ups.back() - ups.front()) / static_cast<double>(ups.size() - 1));
+  }
+  ASSERT_GE(periods.size(), 5u);
+  double mean_period = 0.0;
+  for (double p : periods) mean_period += p / static_cast<double>(periods.size());
+  LsmiOptions lo;
+  lo.scale = {1e-4, 4e-4, 1.3e-4, 1.3e-4, 0.015, 1e-3, 1e-5};  // the README's rough QUBE scale
+  const LsmiResult l = lsmi_pendulum(data, lo);
+  const double f_model =
+      std::sqrt(l.p[4] / (l.p[3] - l.p[2] * l.p[2] / l.p[1])) / (2 * std::numbers::pi);
+  std::printf(
+      "[figure] QUBE train (%zu IDM rows): LSMI free-arm frequency %.3f Hz, recorded %.3f Hz (%.1f "
+      "%%)\n",
+      data.rows.size(), f_model, 1 / mean_period, 100 * (f_model * mean_period - 1));
+  EXPECT_NEAR(f_model * mean_period, 1.0, 0.10);
+  ParamBox prior;
+  for (double s : lo.scale) prior.emplace_back(0.0, 100 * s);
+  SiviaOptions o;
+  o.eps = {0.015, 0.002};  // the white-noise files' held voltage needs about 0.013 N*m on the arm
+  o.max_boxes = 3000;
+  SiviaSummary summary;
+  const Paving paving = sivia(data, prior, o, summary);
+  std::printf("[figure] QUBE SIVIA: %s, %d boxes, %zu inside + %zu boundary\n",
+              to_string(summary.status).c_str(), summary.boxes_processed, paving.inside.size(),
+              paving.boundary.size());
+  EXPECT_FALSE(paving.hull().empty());
+}
+
+}  // namespace
+}  // namespace vnmpc
