@@ -9,6 +9,9 @@
 
 #include "filters/derivative_pipeline.h"
 #include "filters/recording.h"
+#include "identify/idm_data.h"
+#include "identify/lsmi.h"
+#include "identify/sivia.h"
 #include "model/benchmark_problems.h"
 #include "model/furuta_pendulum.h"
 #include "model/interval.h"
@@ -121,9 +124,51 @@ StageResult filter_stage(const std::string& data_dir) {
   return r;
 }
 
+// SIVIA and LSMI on the bundled identification recording, compared with its truth file.
+StageResult identification_stage(const std::string& data_dir, reports::OutputSet& out,
+                                 const std::filesystem::path& dir) {
+  StageResult r{"identification (SIVIA, LSMI)", true, {}};
+  FurutaPendulum model;
+  const Recording rec = read_recording(data_dir + "/identification.csv");
+  IdmData data;
+  append_pendulum_idm(rec, estimate_derivatives(rec), data);
+  const LsmiResult lsmi = lsmi_pendulum(data);
+  ParamBox prior;
+  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  SiviaOptions so;
+  so.max_seconds = 4.0;
+  so.eps = {0.002, 0.0005};
+  SiviaSummary summary;
+  const ParamBox hull = sivia(data, prior, so, summary).hull();
+  const ParameterSet truth = load_parameter_set(data_dir + "/identification.truth.json", model);
+  const ParameterSet paper = paper_parameters();
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t j = 0; j < data.param_names.size(); ++j) {
+    rows.push_back({data.param_names[j], hull.empty() ? "empty" : to_string(hull[j], 4),
+                    hull.empty() ? "-" : (hull[j].contains(truth.values[j].mid()) ? "yes" : "NO"),
+                    reports::fmt(lsmi.p[j], 5),
+                    reports::fmt(100 * (lsmi.p[j] / truth.values[j].mid() - 1), 3) + " %",
+                    reports::fmt(truth.values[j].mid(), 5), to_string(paper.values[j], 4)});
+  }
+  std::ostringstream md;
+  md << "Inverse dynamic model on the filtered intervals of `data/identification.csv` ("
+     << data.rows.size()
+     << " rows), prior [0, 10 x paper upper bounds], model-error allowance 0.002 / 0.0005 N*m. "
+        "SIVIA: "
+     << to_string(summary.status) << " after " << summary.boxes_processed << " boxes in "
+     << reports::fmt(summary.seconds, 3) << " s.\n\n"
+     << reports::markdown_table(
+            {"p", "SIVIA hull", "truth inside", "LSMI", "LSMI error", "truth", "paper"}, rows)
+     << "\nThe SIVIA hull is still wide: the box contractors are weak on 7 parameters with wide "
+        "interval regressors "
+        "(see README).\n";
+  r.markdown = md.str();
+  out.add(dir / "table1_identification.md", md.str());
+  return r;
+}
+
 std::vector<StageResult> not_built_stages() {
   return {
-      {"identification (SIVIA, LSMI)", false, {}},
       {"coverage (Table 2)", false, {}},
       {"validated NMPC", false, {}},
   };
@@ -138,6 +183,8 @@ int run_demo(const DemoOptions& options) {
   stages.push_back(interval_stage());
   status("demo: filters on the bundled recording ...");
   stages.push_back(filter_stage(options.data));
+  status("demo: identification (LSMI, SIVIA limited to 4 s) ...");
+  stages.push_back(identification_stage(options.data, out, dir));
   status("demo: validated simulation (B1p tube, B3 split in 8) ...");
   stages.push_back(simulation_stage(out, dir));
   for (auto& s : not_built_stages()) {
