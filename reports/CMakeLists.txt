@@ -2,11 +2,12 @@
 add_library(vnmpc_reports STATIC
   output_files.cpp
   tables.cpp
+  plot.cpp
 )
 add_library(vnmpc::reports ALIAS vnmpc_reports)
 target_include_directories(vnmpc_reports PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vnmpc_reports PUBLIC vnmpc::model vnmpc::filters vnmpc::identify vnmpc::nmpc
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json vnmpc::opencv)
 
 add_executable(vnmpc
   cli/main.cpp

@@ -16,8 +16,10 @@
 #include "model/furuta_pendulum.h"
 #include "model/interval.h"
 #include "model/parameter_set.h"
+#include "model/point_integrator.h"
 #include "reports/cli/cli_common.h"
 #include "reports/output_files.h"
+#include "reports/plot.h"
 #include "reports/tables.h"
 
 namespace vnmpc::cli {
@@ -34,6 +36,10 @@ struct StageResult {
   bool built = false;
   std::string markdown;  // the report section
 };
+
+std::string to_bytes(const std::vector<unsigned char>& v) {
+  return std::string(v.begin(), v.end());
+}
 
 StageResult interval_stage() {
   StageResult r{"interval arithmetic", true, {}};
@@ -77,11 +83,49 @@ StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::pat
                     run.summary.ok() ? "proved" : "not proved: " + run.summary.message,
                     reports::fmt(run.summary.seconds * 1e3, 3), widths});
   }
+  {
+    // The plain B3 tube (one piece) until it gives up, with trajectories sampled in the input box.
+    for (const auto& p : benchmark_problems()) {
+      if (p.name != "B3") continue;
+      const BenchmarkRun run = run_benchmark(p, model, {}, true);
+      reports::Figure fig;
+      fig.title = "B3: tube of y3 (tau in [0, 0.25] N m) and 21 sampled trajectories";
+      fig.x_label = "t (s)";
+      fig.y_label = "y3 (rad)";
+      reports::Band band{"validated tube (" + to_string(run.summary.status) +
+                             " at t = " + reports::fmt(run.summary.t_reached, 3) + " s)",
+                         {},
+                         {},
+                         {},
+                         {255, 127, 14}};
+      for (const auto& st : run.tube.steps) {
+        for (double t : {st.t_lo, st.t_hi}) {
+          band.x.push_back(t);
+          band.lo.push_back(std::max(st.all[2].lo(), -1.0));
+          band.hi.push_back(std::min(st.all[2].hi(), 1.0));
+        }
+      }
+      fig.bands.push_back(band);
+      std::vector<double> params, times;
+      for (const auto& v : p.params) params.push_back(v.mid());
+      for (int i = 0; i <= 160; ++i) times.push_back(std::min(run.summary.t_reached, 1e-3 * i));
+      for (int k = 0; k <= 20; ++k) {
+        const double tau = 0.25 * k / 20.0;
+        const auto ys = simulate_point(model, {0, 0, 0, 0}, params,
+                                       PiecewiseConstantInput{0.0, {{tau}}}, times);
+        reports::Series s{k == 0 ? "sampled trajectories" : "", times, {}, {31, 119, 180}, 1};
+        for (const auto& y : ys) s.y.push_back(y[2]);
+        fig.series.push_back(s);
+      }
+      out.add(dir / "tube_b3.png", to_bytes(reports::render_png(fig)));
+    }
+  }
   md << "Every solution for every initial state, parameter and input in the boxes lies in the tube "
         "(rows marked proved).\n\n"
      << reports::markdown_table({"problem", "set-up", "status", "ms", "widths at the end (y1..y4)"},
                                 rows)
-     << "\nThe B1p tube is in `tube_b1p.csv` (one row per step, the box for all t in the step).\n";
+     << "\nThe B1p tube is in `tube_b1p.csv` (one row per step, the box for all t in the step).\n"
+     << "\n![B3 tube](tube_b3.png)\n";
   r.markdown = md.str();
   return r;
 }
@@ -95,7 +139,8 @@ double median_width(const std::vector<Interval>& v) {
 
 // The filter chain on the bundled identification recording (and on one real QUBE recording when
 // shared/data is beside the checkout).
-StageResult filter_stage(const std::string& data_dir) {
+StageResult filter_stage(const std::string& data_dir, reports::OutputSet& out,
+                         const std::filesystem::path& dir) {
   StageResult r{"filters (Butterworth, Parks-McClellan)", true, {}};
   std::vector<std::vector<std::string>> rows;
   std::vector<std::pair<std::string, Recording>> recs;
@@ -112,6 +157,27 @@ StageResult filter_stage(const std::string& data_dir) {
                     reports::fmt(e.gain_q, 3) + ", " + reports::fmt(e.gain_dq, 3) + ", " +
                         reports::fmt(e.gain_ddq, 3)});
   }
+  // Figure: the pendulum speed with its bounds over two seconds of the bundled recording.
+  {
+    const DerivativeEstimate e = estimate_derivatives(recs.front().second);
+    reports::Figure fig;
+    fig.title = "data/identification.csv: pendulum speed dy3 with its bounds";
+    fig.x_label = "t (s)";
+    fig.y_label = "dy3 (rad/s)";
+    reports::Band band{"bound (quantisation + allowance)", {}, {}, {}, {255, 127, 14}};
+    reports::Series mid{"estimate", {}, {}, {31, 119, 180}, 1};
+    for (std::size_t k = 0; k < e.t.size(); ++k) {
+      if (e.t[k] < 2.0 || e.t[k] > 4.0) continue;
+      band.x.push_back(e.t[k]);
+      band.lo.push_back(e.y3.dq[k].lo());
+      band.hi.push_back(e.y3.dq[k].hi());
+      mid.x.push_back(e.t[k]);
+      mid.y.push_back(e.y3.dq[k].mid());
+    }
+    fig.bands.push_back(band);
+    fig.series.push_back(mid);
+    out.add(dir / "filter_dy3.png", to_bytes(reports::render_png(fig)));
+  }
   std::ostringstream md;
   md << "8th-order Butterworth (zero phase, equal to scipy's sosfiltfilt to 2e-14), then a 31-tap "
         "Parks-McClellan differentiator applied twice; each value carries its quantisation bound "
@@ -120,6 +186,7 @@ StageResult filter_stage(const std::string& data_dir) {
             {"recording", "samples kept", "dropped at ends", "median w(y3)", "median w(dy3)",
              "median w(ddy3)", "quantisation gains q, dq, ddq"},
             rows);
+  md << "\n![dy3 with bounds](filter_dy3.png)\n";
   r.markdown = md.str();
   return r;
 }
@@ -139,7 +206,8 @@ StageResult identification_stage(const std::string& data_dir, reports::OutputSet
   so.max_seconds = 4.0;
   so.eps = {0.002, 0.0005};
   SiviaSummary summary;
-  const ParamBox hull = sivia(data, prior, so, summary).hull();
+  const Paving paving = sivia(data, prior, so, summary);
+  const ParamBox hull = paving.hull();
   const ParameterSet truth = load_parameter_set(data_dir + "/identification.truth.json", model);
   const ParameterSet paper = paper_parameters();
   std::vector<std::vector<std::string>> rows;
@@ -162,6 +230,31 @@ StageResult identification_stage(const std::string& data_dir, reports::OutputSet
      << "\nThe SIVIA hull is still wide: the box contractors are weak on 7 parameters with wide "
         "interval regressors "
         "(see README).\n";
+  {
+    // Projection of the paving on (mu2, fv1), with the LSMI estimate and the truth.
+    reports::Figure fig;
+    fig.title = "SIVIA paving projected on mu2 x fv1";
+    fig.x_label = "mu2 (kg m^2)";
+    fig.y_label = "fv1 (N m s/rad)";
+    reports::Boxes inside{"inside", {}, {44, 160, 44}, true};
+    reports::Boxes boundary{"boundary", {}, {255, 187, 120}, true};
+    for (const auto& b : paving.inside)
+      inside.boxes.push_back({b[1].lo(), b[1].hi(), b[5].lo(), b[5].hi()});
+    for (const auto& b : paving.boundary)
+      boundary.boxes.push_back({b[1].lo(), b[1].hi(), b[5].lo(), b[5].hi()});
+    fig.boxes = {boundary, inside};
+    auto cross = [](const std::string& label, double x, double y, double dx, double dy,
+                    reports::Color c) {
+      return reports::Series{label, {x - dx, x + dx, x, x, x}, {y, y, y, y - dy, y + dy}, c, 2};
+    };
+    const double dx = 0.02 * (hull.empty() ? 1e-3 : hull[1].width()),
+                 dy = 0.02 * (hull.empty() ? 0.1 : hull[5].width());
+    fig.series.push_back(cross("LSMI", lsmi.p[1], lsmi.p[5], dx, dy, {31, 119, 180}));
+    fig.series.push_back(
+        cross("truth", truth.values[1].mid(), truth.values[5].mid(), dx, dy, {214, 39, 40}));
+    out.add(dir / "paving_mu2_fv1.png", to_bytes(reports::render_png(fig)));
+    md << "\n![paving projection](paving_mu2_fv1.png)\n";
+  }
   r.markdown = md.str();
   out.add(dir / "table1_identification.md", md.str());
   return r;
@@ -182,7 +275,7 @@ int run_demo(const DemoOptions& options) {
   status("demo: interval arithmetic ...");
   stages.push_back(interval_stage());
   status("demo: filters on the bundled recording ...");
-  stages.push_back(filter_stage(options.data));
+  stages.push_back(filter_stage(options.data, out, dir));
   status("demo: identification (LSMI, SIVIA limited to 4 s) ...");
   stages.push_back(identification_stage(options.data, out, dir));
   status("demo: validated simulation (B1p tube, B3 split in 8) ...");

@@ -1,0 +1,45 @@
+#include "reports/plot.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <gtest/gtest.h>
+
+namespace vnmpc::reports {
+namespace {
+
+TEST(Plot, RendersADecodablePngWithTheContent) {
+  Figure f;
+  f.title = "test";
+  f.x_label = "x";
+  f.y_label = "y";
+  f.width = 400;
+  f.height = 300;
+  f.series.push_back({"line", {0, 1, 2}, {0, 1, 0}, {255, 0, 0}, 2});
+  f.bands.push_back({"band", {0, 2}, {-1, -1}, {1, 1}, {0, 0, 255}});
+  f.boxes.push_back({"box", {{0.5, 1.5, -0.5, 0.5}}, {0, 255, 0}, true});
+  const std::vector<unsigned char> png = render_png(f);
+  ASSERT_GT(png.size(), 100u);
+  const cv::Mat img = cv::imdecode(png, cv::IMREAD_COLOR);
+  ASSERT_EQ(img.cols, 400);
+  ASSERT_EQ(img.rows, 300);
+  // Some pixel is pure-ish red (the line, BGR order).
+  bool red = false;
+  for (int y = 0; y < img.rows && !red; ++y) {
+    for (int x = 0; x < img.cols && !red; ++x) {
+      const auto p = img.at<cv::Vec3b>(y, x);
+      red = p[2] > 200 && p[1] < 60 && p[0] < 60;
+    }
+  }
+  EXPECT_TRUE(red);
+}
+
+TEST(Plot, NiceTicksCoverTheRange) {
+  const auto t = nice_ticks(0.013, 0.161);
+  ASSERT_GE(t.size(), 3u);
+  EXPECT_GE(t.front(), 0.013);
+  EXPECT_LE(t.back(), 0.161);
+  EXPECT_DOUBLE_EQ(nice_ticks(0, 1, 5)[1], 0.2);
+}
+
+}  // namespace
+}  // namespace vnmpc::reports
