@@ -254,7 +254,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       md(static_cast<std::size_t>(n) * S), cmat(static_cast<std::size_t>(n) * n),
       qinv(static_cast<std::size_t>(n) * n), rnew(n), rep(n), dir(n);
   std::vector<double> anew(static_cast<std::size_t>(n) * S), tol(n);
-  Eigen::MatrixXd mid_mr(n, n);
+  Eigen::MatrixXd mid_mr(n, n), sorted(n, n), q(n, n);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, n);
+  std::vector<int> perm(n);
+  std::vector<double> weight(n), center_new(n);
 
   double h_prev = options_.max_step;
   double rem_coef_width = 0.0, rem_tol = 1.0;  // the limiting remainder of the last step
@@ -334,7 +337,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         // over the validated enclosure is again an enclosure, and a tighter one; its remainder
         // is then re-evaluated over the tighter box.
         const Interval hk = pow(hI, K + 1);
-        for (int pass = 0; pass < 1; ++pass) {
+        for (int pass = 0; pass < options_.refine_passes; ++pass) {
           ws_->rem.run(ytilde.data(), input.data(), params.data(), K + 1);
           for (int i = 0; i < n; ++i) {
             Interval acc = ws_->rem.coef(i, K + 1);
@@ -387,7 +390,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       phi[i] = low + high;
     }
     std::vector<Interval>& jd = ws_->jd;
-    jd.resize(static_cast<std::size_t>(n) * G);
+    jd.resize(static_cast<std::size_t>(n) * G);  // no allocation after the first step
     for (int i = 0; i < n; ++i) {
       for (int d = 0; d < G; ++d) {
         Interval acc = ws_->jac.grad(i, KJ)[d];
@@ -419,14 +422,12 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       }
     }
     // New basis: QR of mid(Mr) with columns sorted by their size times the width of r.
-    std::vector<int> perm(n);
     std::iota(perm.begin(), perm.end(), 0);
-    std::vector<double> weight(n);
     for (int l = 0; l < n; ++l) weight[l] = mid_mr.col(l).norm() * st.r[l].width();
     std::stable_sort(perm.begin(), perm.end(), [&](int x, int y) { return weight[x] > weight[y]; });
-    Eigen::MatrixXd sorted(n, n);
     for (int l = 0; l < n; ++l) sorted.col(l) = mid_mr.col(perm[l]);
-    Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(sorted).householderQ();
+    qr.compute(sorted);
+    q = qr.householderQ();
     if (!q.allFinite()) q.setIdentity();
     // Enclosure of q^-1: with E = I - q^T q and ||E|| < 1, q^-1 = (I - E)^-1 q^T, so every
     // entry of q^-1 - q^T is bounded by ||E|| / (1 - ||E||) * max|q|.
@@ -453,7 +454,6 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       for (int j = 0; j < n; ++j) qinv[i * n + j] = Interval(q(j, i)) + symmetric(slack);
     }
     // r' = (Q^-1 Mr) r + Q^-1 (e - yhat')
-    std::vector<double> center_new(n);
     for (int i = 0; i < n; ++i) center_new[i] = e[i].mid();
     for (int i = 0; i < n; ++i) {
       for (int l = 0; l < n; ++l) {

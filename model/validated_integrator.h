@@ -34,6 +34,9 @@ struct ValidatedIntegratorOptions {
   /// Order of the Jacobian part of the mean-value form (<= order). The Taylor terms above it
   /// are enclosed directly over the set: they are tiny, and their gradients cost the most.
   int jacobian_order = 6;
+  /// Refinements of the a-priori enclosure by the Taylor polynomial plus remainder (each costs a
+  /// Taylor pass and tightens the remainder).
+  int refine_passes = 0;
   /// Order q of the a-priori enclosure (1 = Picard-Lindelof; higher allows longer steps).
   int apriori_order = 4;
   /// Local error target per step, absolute (state units).
