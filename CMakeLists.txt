@@ -11,7 +11,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(VNMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(VNMPC_BUILD_TESTS "Build the tests and benchmarks" ON)
+option(VNMPC_BUILD_TESTS "Build the tests" ON)
+option(VNMPC_BUILD_BENCHMARKS "Build the Google Benchmark programs and the -O0 oracle variant" ON)
 
 # Rigour: interval rounding assumes IEEE binary64 round-to-nearest without contraction into FMA
 # and without fast-math reassociation (model/internal/rounding.h).
@@ -21,6 +22,12 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   add_compile_options(-Wno-restrict)
 endif()
 if(VNMPC_SANITIZE)
+  # Under ASan, Eigen switches to its hand-made aligned allocator (Eigen/src/Core/util/Memory.h
+  # tests __SANITIZE_ADDRESS__), while the uninstrumented libceres instantiates the same inline
+  # templates with plain malloc: the two can be mixed at link time (an ODR mismatch, seen as a
+  # heap-buffer-overflow in handmade_aligned_free). glibc's malloc is 16-byte aligned on x86-64, so
+  # tell Eigen, and both sides agree.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()

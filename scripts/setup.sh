@@ -62,7 +62,9 @@ case "$mode" in
     (cd "$here/build" && ctest --output-on-failure -j"$jobs" &&
       grep -h "^\[oracle\]\|^\[soundness\]\|^\[figure\]" Testing/Temporary/LastTest.log || true)
     echo "setup: tests again under AddressSanitizer + UndefinedBehaviorSanitizer"
-    build "$here/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVNMPC_SANITIZE=ON
+    # -O1 without debug info keeps the sanitizer build short on 2 cores; no benchmark programs.
+    build "$here/build-asan" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
+      -DVNMPC_SANITIZE=ON -DVNMPC_BUILD_BENCHMARKS=OFF
     (cd "$here/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --output-on-failure -j"$jobs")
     ;;

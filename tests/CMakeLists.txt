@@ -35,13 +35,18 @@ add_test(NAME validated_integrator COMMAND validated_integrator_test)
 set_tests_properties(validated_integrator PROPERTIES LABELS soundness TIMEOUT 1200)
 
 # The MPFI oracle test, twice: against the library at -O3 (the normal build) and against a copy
-# of the interval sources compiled at -O0, so correctness cannot depend on optimisation.
+# of the interval sources compiled at -O0, so correctness cannot depend on optimisation. (The
+# sanitizer configuration builds only the first, with VNMPC_BUILD_BENCHMARKS=OFF.)
+set(oracle_variants O3)
+if(VNMPC_BUILD_BENCHMARKS)
+  list(APPEND oracle_variants O0)
 add_library(vnmpc_model_O0 STATIC ${VNMPC_MODEL_SOURCES})
 target_include_directories(vnmpc_model_O0 PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vnmpc_model_O0 PUBLIC Eigen3::Eigen Boost::boost nlohmann_json::nlohmann_json)
 target_compile_options(vnmpc_model_O0 PRIVATE -O0)
+endif()
 
-foreach(variant O3 O0)
+foreach(variant ${oracle_variants})
   if(variant STREQUAL "O3")
     set(lib vnmpc::model)
   else()
@@ -57,10 +62,12 @@ foreach(variant O3 O0)
   set_tests_properties(interval_oracle_${variant} PROPERTIES LABELS oracle)
 endforeach()
 
+if(VNMPC_BUILD_BENCHMARKS)
 add_executable(interval_benchmark benchmarks/interval_benchmark.cpp)
 target_link_libraries(interval_benchmark PRIVATE vnmpc::model Boost::boost benchmark::benchmark)
 
 add_executable(filters_benchmark benchmarks/filters_benchmark.cpp)
 target_link_libraries(filters_benchmark PRIVATE vnmpc::filters benchmark::benchmark)
+endif()
 
 add_subdirectory(cli)
