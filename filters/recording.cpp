@@ -72,6 +72,23 @@ double RecordingMeta::angle_error_y3() const {
 double RecordingMeta::angle_offset_y1() const { return count_offset(encoder_cpr_y1, convention); }
 double RecordingMeta::angle_offset_y3() const { return count_offset(encoder_cpr_y3, convention); }
 
+Interval actuator_torque(const RecordingMeta& meta, const Interval& input,
+                         const Interval& arm_speed) {
+  switch (meta.actuator) {
+    case ActuatorKind::kTorque:
+      return input;
+    case ActuatorKind::kVoltage:
+      return Interval(meta.kt) * (input - Interval(meta.km) * arm_speed) / Interval(meta.rm);
+    case ActuatorKind::kMotorSpeed: {
+      const Interval gain = Interval::decimal("5.2") * Interval(5.0) * Interval::decimal("0.906") *
+                            Interval::decimal("0.9");
+      const Interval rpm = Interval(2.0) * pi() / Interval(60.0);
+      return gain * (Interval(11700.0) * rpm - input) / (Interval(34000.0) * rpm);
+    }
+  }
+  return input;
+}
+
 namespace {
 
 std::string input_column(ActuatorKind kind) {

@@ -53,6 +53,13 @@ struct RecordingMeta {
   double angle_offset_y3() const;
 };
 
+/// The torque on the arm (N·m) for a recorded input: `torque` directly; `voltage` through the DC
+/// motor, kt (V - km dy1) / Rm, on the interval arm speed; `motor-speed` through the paper's eq.
+/// (3), tau = Nm Ng eta_m eta_g (u0 - u) / Rv with u0 = 11700 rpm, Rv = 34000 rpm/(N·m), u in
+/// rad/s. Non-representable constants enter as intervals.
+Interval actuator_torque(const RecordingMeta& meta, const Interval& input,
+                         const Interval& arm_speed);
+
 struct Recording {
   std::string source;
   std::vector<double> t, y1, y3, input;

@@ -17,23 +17,7 @@ std::vector<Interval> measured_torque(const Recording& rec, const DerivativeEsti
     const double now = rec.input[i], before = i > 0 ? rec.input[i - 1] : rec.input[i];
     const Interval u = hull(Interval(now), Interval(before)) +
                        Interval(-rec.meta.input_uncertainty, rec.meta.input_uncertainty);
-    switch (rec.meta.actuator) {
-      case ActuatorKind::kTorque:
-        tau[k] = u;
-        break;
-      case ActuatorKind::kVoltage:
-        tau[k] = Interval(rec.meta.kt) * (u - Interval(rec.meta.km) * est.y1.dq[k]) /
-                 Interval(rec.meta.rm);
-        break;
-      case ActuatorKind::kMotorSpeed: {
-        // tau = Nm Ng eta_m eta_g (u0 - u) / Rv, u0 = 11700 rpm, Rv = 34000 rpm/(N m), u in rad/s.
-        const Interval gain = Interval::decimal("5.2") * Interval(5.0) *
-                              Interval::decimal("0.906") * Interval::decimal("0.9");
-        const Interval rpm = Interval(2.0) * pi() / Interval(60.0);
-        tau[k] = gain * (Interval(11700.0) * rpm - u) / (Interval(34000.0) * rpm);
-        break;
-      }
-    }
+    tau[k] = actuator_torque(rec.meta, u, est.y1.dq[k]);
   }
   return tau;
 }

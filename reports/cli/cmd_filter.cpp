@@ -53,18 +53,8 @@ int run_filter(const FilterOptions& o) {
       csv << ',' << bound_cells(j->q[k]) << ',' << bound_cells(j->dq[k]) << ','
           << bound_cells(j->ddq[k]);
     }
-    // The input as torque: direct, or through the actuator model on the interval arm speed.
-    Interval tau = e.input[k];
-    if (rec.meta.actuator == ActuatorKind::kVoltage) {
-      tau = Interval(rec.meta.kt) * (e.input[k] - Interval(rec.meta.km) * e.y1.dq[k]) /
-            Interval(rec.meta.rm);
-    } else if (rec.meta.actuator == ActuatorKind::kMotorSpeed) {
-      // Paper eq. (3): tau = Nm Ng eta_m eta_g (u0 - u) / Rv, u0 = 11700 rpm, Rv = 34000 rpm/(N m).
-      const Interval gain = Interval::decimal("5.2") * Interval(5.0) * Interval::decimal("0.906") *
-                            Interval::decimal("0.9");
-      const Interval rpm = Interval(2.0) * pi() / Interval(60.0);
-      tau = gain * (Interval(11700.0) * rpm - e.input[k]) / (Interval(34000.0) * rpm);
-    }
+    // The input as torque, through the actuator model on the interval arm speed.
+    const Interval tau = actuator_torque(rec.meta, e.input[k], e.y1.dq[k]);
     csv << ',' << bound_cells(tau) << '\n';
   }
   reports::OutputSet out({o.input});
