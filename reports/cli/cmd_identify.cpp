@@ -1,5 +1,6 @@
 // vnmpc identify: SIVIA and LSMI on one or more recordings (jointly), SPEC §4.
 
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include "model/parameter_set.h"
 #include "reports/cli/cli_common.h"
 #include "reports/output_files.h"
+#include "reports/plot.h"
 #include "reports/tables.h"
 
 namespace vnmpc::cli {
@@ -125,6 +127,33 @@ int run_identify(IdentifyOptions o) {
   std::vector<std::filesystem::path> inputs(o.recordings.begin(), o.recordings.end());
   reports::OutputSet out(inputs);
   const std::filesystem::path dir(o.out);
+  // Projections of the paving on parameter pairs, with the LSMI estimate.
+  const std::pair<int, int> pairs[] = {{3, 4}, {5, 6}, {1, 5}};
+  for (const auto& [a, b] : pairs) {
+    reports::Figure fig;
+    fig.title =
+        "SIVIA paving: " + names[a] + " x " + names[b] + " (" + to_string(summary.status) + ")";
+    fig.x_label = names[a] + " (" + model.params()[a].unit + ")";
+    fig.y_label = names[b] + " (" + model.params()[b].unit + ")";
+    reports::Boxes inside{"inside", {}, {44, 160, 44}, true};
+    reports::Boxes boundary{"boundary", {}, {255, 187, 120}, true};
+    for (const auto& box : paving.inside)
+      inside.boxes.push_back({box[a].lo(), box[a].hi(), box[b].lo(), box[b].hi()});
+    for (const auto& box : paving.boundary) {
+      boundary.boxes.push_back({box[a].lo(), box[a].hi(), box[b].lo(), box[b].hi()});
+    }
+    fig.boxes = {boundary, inside};
+    const double dx = 0.02 * (hull.empty() ? std::fabs(lsmi.p[a]) : hull[a].width());
+    const double dy = 0.02 * (hull.empty() ? std::fabs(lsmi.p[b]) : hull[b].width());
+    fig.series.push_back({"LSMI",
+                          {lsmi.p[a] - dx, lsmi.p[a] + dx, lsmi.p[a], lsmi.p[a], lsmi.p[a]},
+                          {lsmi.p[b], lsmi.p[b], lsmi.p[b], lsmi.p[b] - dy, lsmi.p[b] + dy},
+                          {31, 119, 180},
+                          2});
+    const auto png = reports::render_png(fig);
+    out.add(dir / ("paving_" + names[a] + "_" + names[b] + ".png"),
+            std::string(png.begin(), png.end()));
+  }
   out.add(dir / "sivia.json", sj.dump(2) + "\n");
   out.add(dir / "lsmi.json", lj.dump(2) + "\n");
   out.add(dir / "table1.md", md.str());

@@ -1,0 +1,13 @@
+# Sourced by cli_contract.sh: vnmpc identify.
+expect 0 "identify the bundled recording" -- "$vnmpc" -q identify "$src/data/identification.csv" --out "$tmp/id" --max-seconds 1
+for f in sivia.json lsmi.json table1.md table1.csv paving_mu4_mug.png paving_fv1_fv2.png; do
+  [ -s "$tmp/id/$f" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote $f"; }
+done
+grep -q '"status"' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json status"; }
+# A torque offset that no parameter explains: an answer (exit 1, the samples named), not a crash.
+awk -F, 'NR == 1 { print; next } { printf "%s,%s,%s,%.17g\n", $1, $2, $3, $4 + 5 }' "$src/data/identification.csv" >"$tmp/offset.csv"
+cp "$src/data/identification.meta.json" "$tmp/offset.meta.json"
+expect 1 "identify inconsistent data" -- "$vnmpc" -q identify "$tmp/offset.csv" --out "$tmp/id2" --max-seconds 2
+grep -q "inconsistent: .*most violated" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: inconsistent names samples: $(cat "$tmp/err")"; }
+expect 2 "identify bad model error" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id3" --model-error -1
+expect 2 "identify missing recording" -- "$vnmpc" identify "$tmp/none.csv" --out "$tmp/id4"
