@@ -17,6 +17,7 @@ std::string ValidatedIntegratorOptions::validate() const {
   if (order < 2 || order > 40) return "expected order in 2..40, got " + std::to_string(order);
   if (apriori_order < 1) return "expected apriori_order >= 1";
   if (jacobian_order < 1) return "expected jacobian_order >= 1";
+  if (jacobian_pieces < 1 || jacobian_pieces > 64) return "expected jacobian_pieces in 1..64";
   if (!(abs_tol > 0.0)) return "expected abs_tol > 0";
   if (!(rel_tol >= 0.0)) return "expected rel_tol >= 0";
   if (!(min_step > 0.0) || !(max_step >= min_step)) return "expected 0 < min_step <= max_step";
@@ -68,6 +69,7 @@ struct ValidatedIntegrator::Workspace {
         rem(model.graph(), order + 1, 0) {}
   TaylorEvaluator center, jac, rem;
   std::vector<Interval> graph_values, jd;
+  std::vector<Interval> coef_hull, grad_hull;  // states x (K+1) [x G]: the set's coefficients
   TaylorEvaluator::Seeds seeds;
 };
 
@@ -86,6 +88,15 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
   }
   const int max_grad = model.n_states() + model.n_params() + model.n_inputs();
   ws_ = std::make_unique<Workspace>(model, options_.order, max_grad);
+  // States that f depends on (cutting the others cannot tighten anything).
+  used_state_.assign(model.n_states(), false);
+  const auto& nodes = model.graph().nodes();
+  for (const auto& node : nodes) {
+    for (int operand : {node.a, node.b}) {
+      if (operand >= 0 && nodes[operand].op == ExprOp::kState)
+        used_state_[nodes[operand].index] = true;
+    }
+  }
 }
 
 ValidatedIntegrator::~ValidatedIntegrator() = default;
@@ -285,7 +296,51 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     h = std::max(h, std::min(options_.min_step, remaining));
     // Taylor coefficients over the whole set, with gradients (independent of h).
     const int KJ = std::min(options_.jacobian_order, K);
-    ws_->jac.run(boxh.data(), input.data(), params.data(), K, G, &seeds, KJ);
+    // Coefficients over the set: the hull over sub-boxes of boxh (cut along the widest used
+    // states).
+    auto& ch = ws_->coef_hull;
+    auto& gh = ws_->grad_hull;
+    ch.assign(static_cast<std::size_t>(n) * (K + 1), Interval::empty());
+    gh.assign(static_cast<std::size_t>(n) * (KJ + 1) * G, Interval::empty());
+    {
+      std::vector<int> cut;
+      std::vector<int> order(n);
+      std::iota(order.begin(), order.end(), 0);
+      std::sort(order.begin(), order.end(),
+                [&](int x, int y) { return boxh[x].width() > boxh[y].width(); });
+      int pieces = 1;
+      for (int i : order) {
+        if (pieces * 2 > options_.jacobian_pieces || !used_state_[i] ||
+            !(boxh[i].width() > options_.jacobian_split_width)) {
+          continue;
+        }
+        cut.push_back(i);
+        pieces *= 2;
+      }
+      std::vector<Interval> sub(n);
+      for (int mask = 0; mask < pieces; ++mask) {
+        sub = boxh;
+        for (std::size_t c = 0; c < cut.size(); ++c) {
+          const auto halves = boxh[cut[c]].bisect();
+          sub[cut[c]] = (mask >> c) & 1 ? halves.second : halves.first;
+        }
+        ws_->jac.run(sub.data(), input.data(), params.data(), K, G, &seeds, KJ);
+        for (int i = 0; i < n; ++i) {
+          for (int k = 0; k <= K; ++k)
+            ch[i * (K + 1) + k] = hull(ch[i * (K + 1) + k], ws_->jac.coef(i, k));
+          for (int k = 0; k <= KJ; ++k) {
+            for (int d = 0; d < G; ++d) {
+              Interval& g = gh[(static_cast<std::size_t>(i) * (KJ + 1) + k) * G + d];
+              g = hull(g, ws_->jac.grad(i, k)[d]);
+            }
+          }
+        }
+      }
+    }
+    auto set_coef = [&](int i, int k) -> const Interval& { return ch[i * (K + 1) + k]; };
+    auto set_grad = [&](int i, int k, int d) -> const Interval& {
+      return gh[(static_cast<std::size_t>(i) * (KJ + 1) + k) * G + d];
+    };
 
     // A-priori enclosure and remainder; shrink h until both are acceptable.
     double t1 = 0.0;
@@ -303,13 +358,13 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       const int q = std::min(options_.apriori_order, K + 1);
       auto taylor_part = [&](int i) {  // sum_{k<q} tau^k y^[k](box)
         Interval acc(0.0);
-        for (int k = q - 1; k >= 0; --k) acc = acc * tau + ws_->jac.coef(i, k);
+        for (int k = q - 1; k >= 0; --k) acc = acc * tau + set_coef(i, k);
         return acc;
       };
       const Interval tq = pow(tau, q);
       for (int i = 0; i < n; ++i) {
-        Interval guess = ws_->jac.coef(i, K);
-        for (int k = K - 1; k >= 0; --k) guess = guess * tau + ws_->jac.coef(i, k);
+        Interval guess = set_coef(i, K);
+        for (int k = K - 1; k >= 0; --k) guess = guess * tau + set_coef(i, k);
         ytilde[i] = guess;
       }
       bool valid = false;
@@ -341,7 +396,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
           ws_->rem.run(ytilde.data(), input.data(), params.data(), K + 1);
           for (int i = 0; i < n; ++i) {
             Interval acc = ws_->rem.coef(i, K + 1);
-            for (int k = K; k >= 0; --k) acc = acc * tau + ws_->jac.coef(i, k);
+            for (int k = K; k >= 0; --k) acc = acc * tau + set_coef(i, k);
             const Interval refined = intersect(acc, ytilde[i]);
             if (!refined.is_empty()) ytilde[i] = refined;
           }
@@ -383,7 +438,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     // the high part enclosed directly over the set.
     for (int i = 0; i < n; ++i) {
       Interval high(0.0);
-      for (int k = K; k > KJ; --k) high = (high + ws_->jac.coef(i, k)) * hI;
+      for (int k = K; k > KJ; --k) high = (high + set_coef(i, k)) * hI;
       for (int k = KJ; k > 0; --k) high = high * hI;
       Interval low = ws_->center.coef(i, KJ);
       for (int k = KJ - 1; k >= 0; --k) low = low * hI + ws_->center.coef(i, k);
@@ -393,8 +448,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     jd.resize(static_cast<std::size_t>(n) * G);  // no allocation after the first step
     for (int i = 0; i < n; ++i) {
       for (int d = 0; d < G; ++d) {
-        Interval acc = ws_->jac.grad(i, KJ)[d];
-        for (int k = KJ - 1; k >= 0; --k) acc = acc * hI + ws_->jac.grad(i, k)[d];
+        Interval acc = set_grad(i, KJ, d);
+        for (int k = KJ - 1; k >= 0; --k) acc = acc * hI + set_grad(i, k, d);
         jd[i * G + d] = acc;
       }
       for (int l = 0; l < n; ++l) jy[i * n + l] = jd[i * G + l];
@@ -512,7 +567,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       step.all.resize(n);
       for (int i = 0; i < n; ++i) {
         Interval acc = ws_->rem.coef(i, K + 1);
-        for (int k = K; k >= 0; --k) acc = acc * tau + ws_->jac.coef(i, k);
+        for (int k = K; k >= 0; --k) acc = acc * tau + set_coef(i, k);
         const Interval tight = intersect(acc, ytilde[i]);
         step.all[i] = hull(hull(tight.is_empty() ? ytilde[i] : tight, st.box[i]), next[i]);
       }

@@ -37,6 +37,12 @@ struct ValidatedIntegratorOptions {
   /// Refinements of the a-priori enclosure by the Taylor polynomial plus remainder (each costs a
   /// Taylor pass and tightens the remainder).
   int refine_passes = 0;
+  /// The Taylor coefficients and Jacobian over the set are the hull of their enclosures over
+  /// this many sub-boxes (the widest state components that f depends on are cut in halves);
+  /// 1 = the whole box at once. More pieces cost passes and reduce the dependency effect.
+  int jacobian_pieces = 16;
+  /// Only state components wider than this are cut (point-like sets pay nothing).
+  double jacobian_split_width = 1e-6;
   /// Order q of the a-priori enclosure (1 = Picard-Lindelof; higher allows longer steps).
   int apriori_order = 4;
   /// Local error target per step, absolute (state units).
@@ -141,6 +147,7 @@ class ValidatedIntegrator {
   const OdeModel& model_;
   ValidatedIntegratorOptions options_;
   std::unique_ptr<Workspace> ws_;
+  std::vector<bool> used_state_;
 };
 
 }  // namespace vnmpc

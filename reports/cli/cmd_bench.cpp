@@ -71,7 +71,10 @@ int run_bench(const BenchOptions& o) {
         PartitionOptions po;
         po.initial_pieces = 8;
         po.max_pieces = 8;
-        run = run_partitioned(problem, model, o.integrator, po).hull;
+        // The partition already cuts the input: one Jacobian piece per part is cheaper.
+        ValidatedIntegratorOptions split = o.integrator;
+        split.jacobian_pieces = 1;
+        run = run_partitioned(problem, model, split, po).hull;
       } else {
         run = run_benchmark(problem, model, o.integrator);
       }

@@ -70,7 +70,9 @@ StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::pat
       PartitionOptions po;
       po.initial_pieces = 8;
       po.max_pieces = 8;
-      run = run_partitioned(p, model, {}, po).hull;
+      ValidatedIntegratorOptions split;
+      split.jacobian_pieces = 1;  // the partition already cuts the input
+      run = run_partitioned(p, model, split, po).hull;
       label = "B3 (input cut into 8 pieces)";
     } else {
       run = run_benchmark(p, model, {}, true);

@@ -244,7 +244,9 @@ TEST(ValidatedIntegrator, PartitioningTightensTheConstantInputCase) {
     if (p.name != "B3") continue;
     PartitionOptions po;
     po.initial_pieces = 8;
-    const PartitionedRun split = run_partitioned(p, model, {}, po);
+    ValidatedIntegratorOptions one_piece;
+    one_piece.jacobian_pieces = 1;
+    const PartitionedRun split = run_partitioned(p, model, one_piece, po);
     ASSERT_TRUE(split.hull.summary.ok()) << split.hull.summary.brief_report();
     // Lower bounds of the true widths (BENCHMARKS.md): sound enclosures are at least this wide.
     const double lower[] = {0.39, 2.78, 0.20, 0.84};
