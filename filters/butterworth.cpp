@@ -122,25 +122,4 @@ std::vector<double> sosfiltfilt(const Sos& sos, const std::vector<double>& x, in
   return y;
 }
 
-std::vector<double> zero_phase_impulse_response(const Sos& sos, int half_length) {
-  // Forward pass of a unit impulse (zero state), then the backward pass of that response: the
-  // zero-phase response g = h * h(-.) of length 2 half_length + 1, centred.
-  const int len = 2 * half_length + 1;
-  std::vector<double> x(static_cast<std::size_t>(len), 0.0);
-  x[static_cast<std::size_t>(half_length)] = 1.0;
-  std::vector<std::array<double, 2>> state(sos.size(), {0.0, 0.0});
-  // Forward from the impulse, far enough to be causal-complete to the right.
-  std::vector<double> f(static_cast<std::size_t>(len + half_length), 0.0);
-  f[static_cast<std::size_t>(half_length)] = 1.0;
-  sos_filter(sos, f, state);
-  std::vector<double> r(f.rbegin(), f.rend());
-  state.assign(sos.size(), {0.0, 0.0});
-  sos_filter(sos, r, state);
-  std::vector<double> g(static_cast<std::size_t>(len));
-  const int total = static_cast<int>(r.size());
-  for (int i = 0; i < len; ++i)
-    g[static_cast<std::size_t>(i)] = r[static_cast<std::size_t>(total - 1 - i)];
-  return g;
-}
-
 }  // namespace vnmpc

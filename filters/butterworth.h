@@ -32,9 +32,4 @@ int sosfiltfilt_padlen(const Sos& sos);
 /// Throws std::invalid_argument if x has no more than padlen samples.
 std::vector<double> sosfiltfilt(const Sos& sos, const std::vector<double>& x, int padlen = -1);
 
-/// The impulse response of the zero-phase filter restricted to an interior sample, truncated
-/// where |h| < tol * max|h| (for error propagation: sum |h| bounds the gain on any bounded
-/// input far from the ends).
-std::vector<double> zero_phase_impulse_response(const Sos& sos, int half_length);
-
 }  // namespace vnmpc

@@ -1,7 +1,5 @@
 #include "model/ode_model.h"
 
-#include "model/furuta_pendulum.h"
-
 namespace vnmpc {
 
 int OdeModel::param_index(const std::string& name) const {
@@ -11,12 +9,5 @@ int OdeModel::param_index(const std::string& name) const {
   }
   return -1;
 }
-
-std::unique_ptr<OdeModel> make_model(const std::string& name) {
-  if (name == FurutaPendulumDynamics::kName) return std::make_unique<FurutaPendulum>();
-  return nullptr;
-}
-
-std::vector<std::string> model_names() { return {FurutaPendulumDynamics::kName}; }
 
 }  // namespace vnmpc

@@ -93,9 +93,4 @@ class ModelOf final : public OdeModel {
   ExprGraph graph_;
 };
 
-/// The built-in models by name ("furuta-pendulum"); null if unknown.
-std::unique_ptr<OdeModel> make_model(const std::string& name);
-/// Names accepted by make_model.
-std::vector<std::string> model_names();
-
 }  // namespace vnmpc

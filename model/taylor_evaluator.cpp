@@ -135,11 +135,11 @@ void TaylorEvaluator::run(const Interval* y0, const Interval* u, const Interval*
       for (int s = 0; s < graph_.states(); ++s) {
         const int sn = state_node_[s];
         const int fn = graph_.outputs()[s];
-        val_[at(sn, k)] = val_[at(fn, k - 1)] * inv_k;
+        val_[at(sn, k)] = k == 1 ? val_[at(fn, 0)] : val_[at(fn, k - 1)] * inv_k;
         if (grad_dims && k <= grad_order) {
           Interval* gs = &grad_[static_cast<std::size_t>(at(sn, k)) * max_grad_];
           const Interval* gf = &grad_[static_cast<std::size_t>(at(fn, k - 1)) * max_grad_];
-          for (int d = 0; d < grad_dims; ++d) gs[d] = gf[d] * inv_k;
+          for (int d = 0; d < grad_dims; ++d) gs[d] = k == 1 ? gf[d] : gf[d] * inv_k;
         }
       }
     }

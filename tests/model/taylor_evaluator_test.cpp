@@ -78,6 +78,23 @@ TEST(TaylorEvaluator, CoefficientsMatchFiniteDifferencesOfTheFlow) {
   EXPECT_NEAR(poly, v, 1e-12);
 }
 
+TEST(TaylorEvaluator, FirstCoefficientIsTheGraphsNaturalEvaluation) {
+  ModelOf<Mixed> m;
+  internal::TaylorEvaluator ev(m.graph(), 1, 0);
+  const Interval y[] = {Interval(0.5, 0.9)};
+  ev.run(y, nullptr, nullptr, 1);
+  std::vector<Interval> values;
+  m.graph().evaluate(y, nullptr, nullptr, values);
+  // Two rounding paths (accumulated sums vs term-by-term), the same enclosure up to rounding.
+  const Interval a = ev.coef(0, 1), b = values[m.graph().outputs()[0]];
+  EXPECT_NEAR(a.lo(), b.lo(), 1e-14);
+  EXPECT_NEAR(a.hi(), b.hi(), 1e-14);
+  for (double v : {0.5, 0.6, 0.75, 0.9}) {
+    const double f = std::sin(v) * v / (1 + v * v) + std::cos(v);
+    EXPECT_TRUE(a.contains(f) && b.contains(f)) << v;
+  }
+}
+
 TEST(TaylorEvaluator, IntervalCoefficientsEnclosePointCoefficients) {
   ModelOf<Mixed> m;
   internal::TaylorEvaluator box(m.graph(), 10, 0), point(m.graph(), 10, 0);

@@ -228,6 +228,24 @@ TEST(ValidatedIntegrator, StopsAndReportsWhenItCannotValidate) {
   EXPECT_FALSE(summary.brief_report().empty());
 }
 
+TEST(ValidatedIntegrator, PiecewiseIntegrateEqualsSuccessiveAdvances) {
+  FurutaPendulum model;
+  const auto params = paper_parameters().midpoint().values;
+  const Interval z(0.0);
+  const std::vector<Interval> y0{z, z, Interval(0.1, 0.11), z};
+  const std::vector<std::vector<Interval>> inputs{{Interval(0.0, 0.1)}, {Interval(-0.1, 0.0)}};
+  ValidatedIntegrator a(model), b(model);
+  Tube ta, tb;
+  ASSERT_TRUE(a.integrate(y0, params, inputs, 0.016, 0.032, &ta).ok());
+  SetState s = b.initial(y0, params);
+  ASSERT_TRUE(b.advance(s, params, inputs[0], 0.016, &tb).ok());
+  ASSERT_TRUE(b.advance(s, params, inputs[1], 0.032, &tb).ok());
+  ASSERT_EQ(ta.steps.size(), tb.steps.size());
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(ta.steps.back().end[i], tb.steps.back().end[i]);
+  EXPECT_FALSE(ta.at(0.02).empty());
+  EXPECT_TRUE(ta.at(1.0).empty());
+}
+
 TEST(ValidatedIntegrator, RejectsBadOptionsAndSizes) {
   FurutaPendulum model;
   ValidatedIntegratorOptions o;
