@@ -262,12 +262,13 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
 
   std::vector<Interval> yc(n), boxh(n), ytilde(n), next(n), z(n), phi(n), e(n);
   std::vector<Interval> jy(static_cast<std::size_t>(n) * n), mr(static_cast<std::size_t>(n) * n),
-      md(static_cast<std::size_t>(n) * S), cmat(static_cast<std::size_t>(n) * n),
-      qinv(static_cast<std::size_t>(n) * n), rnew(n), rep(n), dir(n);
+      cmat(static_cast<std::size_t>(n) * n), qinv(static_cast<std::size_t>(n) * n), rnew(n), rep(n),
+      dir(n);
   std::vector<double> anew(static_cast<std::size_t>(n) * S), tol(n);
   Eigen::MatrixXd mid_mr(n, n), sorted(n, n), q(n, n);
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, n);
-  std::vector<int> perm(n);
+  std::vector<int> perm(n), order(n), cut;  // QR column order; states cut for the Jacobian
+  std::vector<Interval> sub(n);
   std::vector<double> weight(n), center_new(n);
 
   double h_prev = options_.max_step;
@@ -303,8 +304,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     ch.assign(static_cast<std::size_t>(n) * (K + 1), Interval::empty());
     gh.assign(static_cast<std::size_t>(n) * (KJ + 1) * G, Interval::empty());
     {
-      std::vector<int> cut;
-      std::vector<int> order(n);
+      cut.clear();
       std::iota(order.begin(), order.end(), 0);
       std::sort(order.begin(), order.end(),
                 [&](int x, int y) { return boxh[x].width() > boxh[y].width(); });
@@ -317,7 +317,6 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         cut.push_back(i);
         pieces *= 2;
       }
-      std::vector<Interval> sub(n);
       for (int mask = 0; mask < pieces; ++mask) {
         sub = boxh;
         for (std::size_t c = 0; c < cut.size(); ++c) {
@@ -461,7 +460,6 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       for (int c = 0; c < S; ++c) {
         Interval acc = symbol_dim[c] >= 0 ? jd[i * G + symbol_dim[c]] : Interval(0.0);
         for (int l = 0; l < n; ++l) acc += jy[i * n + l] * st.a[l * S + c];
-        md[i * S + c] = acc;
         anew[i * S + c] = acc.mid();
         e1 += (acc - anew[i * S + c]) * st.symbols[c];
       }
