@@ -2,6 +2,7 @@
 add_library(vnmpc_identify STATIC
   idm_data.cpp
   sivia.cpp
+  polytope_hull.cpp
   lsmi.cpp
 )
 add_library(vnmpc::identify ALIAS vnmpc_identify)

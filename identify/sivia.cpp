@@ -2,6 +2,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "identify/polytope_hull.h"
+
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -175,6 +177,7 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
   Paving paving;
   const IdmContractor contractor(data, options.eps);
   const PreconditionedIdmContractor combined(data, options.eps);
+  const PolytopeHull polytope(data, options.eps);
   std::vector<double> scale;
   for (const auto& x : prior) scale.push_back(std::max(x.width(), 1e-300));
   std::vector<ParamBox> frontier{prior};
@@ -191,10 +194,33 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
       break;
     }
     std::vector<ParamBox> next;
+    bool out_of_time = false;
     tbb::parallel_for(std::size_t{0}, frontier.size(), [&](std::size_t i) {
       ParamBox box = frontier[i];
-      combined.contract(box);
-      if (!is_empty_box(box)) contractor.contract(box);
+      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+          options.max_seconds) {
+        // Left unprocessed: kept as boundary, so the enclosure stays sound.
+        std::lock_guard<std::mutex> lock(mutex);
+        out_of_time = true;
+        paving.boundary.push_back(std::move(box));
+        return;
+      }
+      bool exact_hull = false;
+      if (options.polytope_hull) {
+        PolytopeHullStats stats;
+        box = polytope.hull(box, &stats);
+        exact_hull = stats.exact;
+        std::lock_guard<std::mutex> lock(mutex);
+        summary.lp_solved += stats.lp_solved;
+        summary.lp_pivots += stats.iterations;
+        summary.lp_pivot_limit += stats.iteration_limit;
+      }
+      // After an exact polytope hull the row contractors cannot shrink the box: its bounds are
+      // attained by consistent points.
+      if (!exact_hull && !is_empty_box(box)) {
+        combined.contract(box);
+        if (!is_empty_box(box)) contractor.contract(box);
+      }
       std::vector<ParamBox> children;
       int kind = 0;  // 0 outside, 1 inside, 2 boundary, 3 bisected
       if (is_empty_box(box)) {
@@ -231,6 +257,11 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
     });
     frontier = std::move(next);
     if (progress) progress(summary.boxes_processed);
+    if (out_of_time) {
+      summary.status = SiviaStatus::kTimeLimit;
+      for (auto& b : frontier) paving.boundary.push_back(std::move(b));
+      break;
+    }
   }
   summary.inside = static_cast<int>(paving.inside.size());
   summary.boundary = static_cast<int>(paving.boundary.size());

@@ -67,6 +67,9 @@ struct SiviaOptions {
   double max_seconds = 60.0;
   /// Model-error allowance per equation (N·m), added to the interval regressors.
   std::vector<double> eps{0.0, 0.0};
+  /// Contract every box to the certified hull of its polytope (identify/polytope_hull.h) before
+  /// the row contractors: the exact hull in one pass, 2k linear programs per box.
+  bool polytope_hull = true;
   std::string validate() const;
 };
 
@@ -74,6 +77,7 @@ struct SiviaSummary {
   SiviaStatus status = SiviaStatus::kComplete;
   int boxes_processed = 0;
   int inside = 0, boundary = 0, outside = 0;
+  int lp_solved = 0, lp_pivots = 0, lp_pivot_limit = 0;
   double seconds = 0.0;
   std::string message;
 };

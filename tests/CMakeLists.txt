@@ -24,6 +24,7 @@ target_compile_definitions(derivative_pipeline_test PRIVATE VNMPC_SHARED_DATA="$
 vnmpc_test(synthetic_plant_test SOURCES filters/synthetic_plant_test.cpp LIBS vnmpc::filters)
 vnmpc_test(identify_test SOURCES identify/identify_test.cpp LIBS vnmpc::identify)
 target_compile_definitions(identify_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+vnmpc_test(polytope_hull_test SOURCES identify/polytope_hull_test.cpp LIBS vnmpc::identify)
 vnmpc_test(plot_test SOURCES reports/plot_test.cpp LIBS vnmpc::reports)
 vnmpc_test(remez_test SOURCES filters/remez_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)
 target_compile_definitions(remez_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/filters/fixtures")

@@ -1,5 +1,6 @@
 // vnmpc identify: SIVIA and LSMI on one or more recordings (jointly), SPEC §4.
 
+#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -11,6 +12,7 @@
 #include "filters/recording.h"
 #include "identify/idm_data.h"
 #include "identify/lsmi.h"
+#include "identify/polytope_hull.h"
 #include "identify/sivia.h"
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
@@ -30,6 +32,7 @@ struct IdentifyOptions {
   double encoder_cpr = 0.0;
   std::vector<double> model_error{0.002, 0.0005};
   std::string prior;
+  std::string contractor = "lp";
   SiviaOptions sivia;
   DerivativePipelineOptions pipeline;
 };
@@ -44,6 +47,10 @@ int run_identify(IdentifyOptions o) {
         "--model-error: expected one or two non-negative values (N*m), arm and pendulum equations");
   }
   o.sivia.eps = o.model_error;
+  if (o.contractor != "lp" && o.contractor != "rows") {
+    throw UsageError("--contractor: expected lp or rows, got '" + o.contractor + "'");
+  }
+  o.sivia.polytope_hull = o.contractor == "lp";
   if (const std::string why = o.sivia.validate(); !why.empty()) throw UsageError(why);
   IdmData data;
   for (const auto& path : o.recordings) {
@@ -69,6 +76,23 @@ int run_identify(IdentifyOptions o) {
   const ParamBox hull = paving.hull();
   const ParameterSet paper = paper_parameters();
   const auto& names = data.param_names;
+  // The exact hull of the feasible polytope in the prior (certified LP bounds), for the
+  // tightness ratio of the SIVIA hull.
+  const auto lp_start = std::chrono::steady_clock::now();
+  PolytopeHullStats lp_stats;
+  const ParamBox exact = PolytopeHull(data, o.model_error).hull(prior, &lp_stats);
+  const double lp_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - lp_start).count();
+  const bool have_exact = !exact.empty() && !exact[0].is_empty();
+  auto ratio = [](const ParamBox& num, const ParamBox& den, std::size_t j) {
+    if (num.empty() || num[0].is_empty() || den.empty() || den[0].is_empty())
+      return std::string("-");
+    const double w = den[j].width();
+    return w > 0.0 ? reports::fmt(num[j].width() / w, 4) : std::string("-");
+  };
+  status("identify: exact polytope hull (" + std::to_string(lp_stats.lp_solved) +
+         " linear programs, " + reports::fmt(lp_seconds, 3) + " s)" +
+         (have_exact ? "" : ": proved empty"));
 
   nlohmann::json sj;
   sj["model"] = model.name();
@@ -89,6 +113,25 @@ int run_identify(IdentifyOptions o) {
     sp[names[j]] = {format_bound(hull[j].lo(), false), format_bound(hull[j].hi(), true)};
   }
   sj["parameters"] = sp;
+  sj["contractor"] = o.contractor;
+  nlohmann::json ej;
+  ej["note"] = lp_stats.exact
+                   ? "exact hull of the feasible polytope in the prior (Oettli-Prager), bounds "
+                     "certified by LP dual multipliers"
+                   : "the prior straddles zero: an outer linear relaxation, not the exact hull";
+  ej["exact"] = lp_stats.exact;
+  ej["max_relative_gap"] = lp_stats.max_relative_gap;
+  ej["linear_programs"] = lp_stats.lp_solved;
+  ej["pivots"] = lp_stats.iterations;
+  ej["seconds"] = lp_seconds;
+  nlohmann::json ep = nlohmann::json::object(), er = nlohmann::json::object();
+  for (std::size_t j = 0; j < names.size() && have_exact; ++j) {
+    ep[names[j]] = {format_bound(exact[j].lo(), false), format_bound(exact[j].hi(), true)};
+    if (!hull.empty()) er[names[j]] = hull[j].width() / exact[j].width();
+  }
+  ej["parameters"] = ep;
+  ej["sivia_width_ratio"] = er;
+  sj["polytope_hull"] = ej;
   nlohmann::json lj;
   lj["model"] = model.name();
   nlohmann::json lp = nlohmann::json::object(), ls = nlohmann::json::object();
@@ -102,28 +145,38 @@ int run_identify(IdentifyOptions o) {
   // Table 1 layout.
   std::vector<std::vector<std::string>> rows;
   std::ostringstream csv;
-  csv << "symbol,unit,sivia_lo,sivia_hi,lsmi,lsmi_std,paper_lo,paper_hi\n";
+  csv << "symbol,unit,sivia_lo,sivia_hi,lsmi,lsmi_std,paper_lo,paper_hi,exact_lo,exact_hi,"
+         "sivia_over_exact,sivia_over_paper\n";
   for (std::size_t j = 0; j < names.size(); ++j) {
     const std::string box = hull.empty() ? "empty" : to_string(hull[j], 6);
     rows.push_back({names[j], model.params()[j].unit, box,
                     reports::fmt(lsmi.p[j], 6) + " ± " + reports::fmt(lsmi.std[j], 2),
-                    to_string(paper.values[j], 6)});
+                    to_string(paper.values[j], 6), ratio(hull, exact, j),
+                    ratio(hull, paper.values, j)});
     csv << names[j] << ',' << model.params()[j].unit << ','
         << (hull.empty() ? "nan" : format_bound(hull[j].lo(), false)) << ','
         << (hull.empty() ? "nan" : format_bound(hull[j].hi(), true)) << ',' << point_json(lsmi.p[j])
         << ',' << reports::fmt(lsmi.std[j], 6) << ',' << format_bound(paper.values[j].lo(), false)
-        << ',' << format_bound(paper.values[j].hi(), true) << '\n';
+        << ',' << format_bound(paper.values[j].hi(), true) << ','
+        << (have_exact ? format_bound(exact[j].lo(), false) : "nan") << ','
+        << (have_exact ? format_bound(exact[j].hi(), true) : "nan") << ',' << ratio(hull, exact, j)
+        << ',' << ratio(hull, paper.values, j) << '\n';
   }
   std::ostringstream md;
   md << "# Identified parameters (Table 1 layout)\n\n"
-     << reports::markdown_table(
-            {"symbol", "unit", "SIVIA interval enclosure", "LSMI (± 1 std)", "paper (Table 1)"},
-            rows)
+     << reports::markdown_table({"symbol", "unit", "SIVIA interval enclosure", "LSMI (± 1 std)",
+                                 "paper (Table 1)", "width / exact hull", "width / paper"},
+                                rows)
      << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
      << " boxes (" << summary.inside << " inside, " << summary.boundary << " boundary, "
      << summary.outside << " outside) in " << reports::fmt(summary.seconds, 3)
      << " s; model-error allowance eps = " << o.model_error[0] << ", " << o.model_error[1]
-     << " N*m; " << data.rows.size() << " IDM rows.\n";
+     << " N*m; " << data.rows.size() << " IDM rows; contractor " << o.contractor << ".\n"
+     << "Exact hull of the feasible polytope in the prior: " << lp_stats.lp_solved
+     << " linear programs with certified dual bounds in " << reports::fmt(lp_seconds, 3)
+     << " s (largest primal-dual gap " << reports::fmt(lp_stats.max_relative_gap, 2)
+     << " of the prior side" << (lp_stats.exact ? "" : "; prior straddles zero: a relaxation")
+     << ").\n";
   std::vector<std::filesystem::path> inputs(o.recordings.begin(), o.recordings.end());
   reports::OutputSet out(inputs);
   const std::filesystem::path dir(o.out);
@@ -176,6 +229,8 @@ int run_identify(IdentifyOptions o) {
 
 Subcommand add_identify(CLI::App& root) {
   auto o = std::make_shared<IdentifyOptions>();
+  // The hull is exact after the first box (polytope contractor); the rest refines the paving.
+  o->sivia.max_seconds = 10.0;
   CLI::App* app =
       root.add_subcommand("identify", "Guaranteed (SIVIA) and least-squares (LSMI) identification");
   app->add_option("recordings", o->recordings, "Recordings, identified jointly")->required();
@@ -189,6 +244,10 @@ Subcommand add_identify(CLI::App& root) {
       ->delimiter(',');
   app->add_option("--prior", o->prior,
                   "Prior parameter box (JSON or 'paper'); default [0, 10 x paper upper bounds]");
+  app->add_option("--contractor", o->contractor,
+                  "lp: every box contracted to its exact polytope hull; rows: row projections "
+                  "and the preconditioned system only")
+      ->capture_default_str();
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
                   "Butterworth cut-off of the filters (Hz); default min(fs/10, 15)");
   app->add_option("--precision", o->sivia.precision,
