@@ -1,6 +1,7 @@
 #include "model/internal/taylor_evaluator.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -53,6 +54,15 @@ struct DotAccumulator {
   }
 };
 
+// Calls f(d) for every set bit d of `bits`, lowest first.
+template <class F>
+void for_bits(std::uint64_t bits, F&& f) {
+  while (bits != 0) {
+    f(std::countr_zero(bits));
+    bits &= bits - 1;
+  }
+}
+
 // Encloses sum_{j=j0}^{j1} w_j a[j] b[k-j] (w_j = j if `weighted`, else 1).
 Interval conv(const Interval* a, const Interval* b, int j0, int j1, int k, bool weighted) {
   DotAccumulator acc;
@@ -87,6 +97,56 @@ TaylorEvaluator::TaylorEvaluator(const ExprGraph& graph, int max_order, int max_
   }
   val_.assign(nodes.size() * (max_order + 1), Interval(0.0));
   grad_.assign(nodes.size() * (max_order + 1) * static_cast<std::size_t>(max_grad), Interval(0.0));
+  mask_.assign(nodes.size(), 0);
+}
+
+void TaylorEvaluator::compute_masks(const Seeds& seeds) {
+  const auto& nodes = graph_.nodes();
+  const int count = static_cast<int>(nodes.size());
+  const std::uint64_t all =
+      grad_dims_ >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << grad_dims_) - 1;
+  if (grad_dims_ > kMaxMaskedGrad) {
+    std::fill(mask_.begin(), mask_.end(), all);
+    return;
+  }
+  auto bit = [](int seed) { return seed >= 0 ? std::uint64_t{1} << seed : std::uint64_t{0}; };
+  std::fill(mask_.begin(), mask_.end(), 0);
+  // A state's higher coefficients depend on what its right-hand side depends on: iterate the
+  // (monotone) propagation to its fix point.
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int i = 0; i < count; ++i) {
+      const ExprNode& n = nodes[i];
+      std::uint64_t m = 0;
+      switch (n.op) {
+        case ExprOp::kConst:
+          break;
+        case ExprOp::kState:
+          m = bit(seeds.state[n.index]) | mask_[graph_.outputs()[n.index]];
+          break;
+        case ExprOp::kInput:
+          m = bit(seeds.input[n.index]);
+          break;
+        case ExprOp::kParam:
+          m = bit(seeds.param[n.index]);
+          break;
+        case ExprOp::kAdd:
+        case ExprOp::kSub:
+        case ExprOp::kMul:
+        case ExprOp::kDiv:
+          m = mask_[n.a] | mask_[n.b];
+          break;
+        default:  // unary; sin/cos: b is the partner, with the same argument
+          m = mask_[n.a];
+          break;
+      }
+      m &= all;
+      if ((m | mask_[i]) != mask_[i]) {
+        mask_[i] |= m;
+        changed = true;
+      }
+    }
+  }
 }
 
 void TaylorEvaluator::run(const Interval* y0, const Interval* u, const Interval* p, int order,
@@ -96,6 +156,7 @@ void TaylorEvaluator::run(const Interval* y0, const Interval* u, const Interval*
     throw std::invalid_argument("TaylorEvaluator::run: order or gradient size beyond capacity");
   }
   grad_dims_ = grad_dims;
+  if (grad_dims > 0) compute_masks(*seeds);
   const auto& nodes = graph_.nodes();
   const int count = static_cast<int>(nodes.size());
   const Interval zero(0.0);
@@ -270,10 +331,8 @@ void TaylorEvaluator::node_grad(int i, int k) {
           const Interval& aj = v(n.a, j);
           const Interval& bkj = v(n.b, k - j);
           const Interval *gaj = g(n.a, j), *gbkj = g(n.b, k - j);
-          for (int d = 0; d < G; ++d) {
-            emit(d, gaj[d], bkj, 1.0);
-            emit(d, aj, gbkj[d], 1.0);
-          }
+          for_bits(mask_[n.a], [&](int d) { emit(d, gaj[d], bkj, 1.0); });
+          for_bits(mask_[n.b], [&](int d) { emit(d, aj, gbkj[d], 1.0); });
         }
         break;
       }
@@ -283,10 +342,8 @@ void TaylorEvaluator::node_grad(int i, int k) {
           const Interval& bj = v(n.b, j);
           const Interval& ckj = v(i, k - j);
           const Interval *gbj = g(n.b, j), *gckj = g(i, k - j);
-          for (int d = 0; d < G; ++d) {
-            emit(d, gbj[d], ckj, 1.0);
-            emit(d, bj, gckj[d], 1.0);
-          }
+          for_bits(mask_[n.b], [&](int d) { emit(d, gbj[d], ckj, 1.0); });
+          for_bits(mask_[i], [&](int d) { emit(d, bj, gckj[d], 1.0); });
         }
         break;
       }
@@ -294,7 +351,7 @@ void TaylorEvaluator::node_grad(int i, int k) {
         for (int j = 0; j <= k; ++j) {
           const Interval& akj = v(n.a, k - j);
           const Interval* gaj = g(n.a, j);
-          for (int d = 0; d < G; ++d) emit(d, gaj[d], akj, 2.0);
+          for_bits(mask_[n.a], [&](int d) { emit(d, gaj[d], akj, 2.0); });
         }
         break;
       }
@@ -329,12 +386,13 @@ void TaylorEvaluator::node_grad(int i, int k) {
         const Interval& ckj = v(ci, k - j);
         const Interval& skj = v(si, k - j);
         const Interval *gckj = g(ci, k - j), *gskj = g(si, k - j);
-        for (int d = 0; d < G; ++d) {
+        // sin, cos and their argument share one mask.
+        for_bits(mask_[n.a], [&](int d) {
           emit_s(d, gaj[d], ckj, jd);
           emit_s(d, aj, gckj[d], jd);
           emit_c(d, gaj[d], skj, jd);
           emit_c(d, aj, gskj[d], jd);
-        }
+        });
       }
     };
     bool ok = !exact;

@@ -15,6 +15,8 @@ using internal::TaylorEvaluator;
 
 std::string ValidatedIntegratorOptions::validate() const {
   if (order < 2 || order > 40) return "expected order in 2..40, got " + std::to_string(order);
+  if (thin_order < 2 || thin_order > 40)
+    return "expected thin_order in 2..40, got " + std::to_string(thin_order);
   if (apriori_order < 1) return "expected apriori_order >= 1";
   if (jacobian_order < 1) return "expected jacobian_order >= 1";
   if (jacobian_pieces < 1 || jacobian_pieces > 64) return "expected jacobian_pieces in 1..64";
@@ -87,7 +89,7 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
     throw std::invalid_argument("ValidatedIntegratorOptions: " + why);
   }
   const int max_grad = model.n_states() + model.n_params() + model.n_inputs();
-  ws_ = std::make_unique<Workspace>(model, options_.order, max_grad);
+  ws_ = std::make_unique<Workspace>(model, std::max(options_.order, options_.thin_order), max_grad);
   // States that f depends on (cutting the others cannot tighten anything).
   used_state_.assign(model.n_states(), false);
   const auto& nodes = model.graph().nodes();
@@ -169,7 +171,6 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   const int n = model_.n_states();
   const int m = model_.n_inputs();
   const int np = model_.n_params();
-  const int K = options_.order;
   if (static_cast<int>(params.size()) != np || static_cast<int>(input.size()) != m) {
     throw std::invalid_argument("expected " + std::to_string(np) + " parameters and " +
                                 std::to_string(m) + " inputs");
@@ -271,6 +272,17 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   std::vector<Interval> sub(n);
   std::vector<double> weight(n), center_new(n);
 
+  const double thin = options_.jacobian_split_width;
+  bool thin_inputs = true;
+  for (int j = 0; j < np; ++j) thin_inputs &= params[j].width() <= thin * params[j].mag();
+  for (int l = 0; l < m; ++l) thin_inputs &= input[l].width() <= thin;
+  auto thin_step = [&](const std::vector<Interval>& box) {
+    if (!thin_inputs) return false;
+    for (const auto& x : box) {
+      if (!(x.width() <= thin)) return false;
+    }
+    return true;
+  };
   double h_prev = options_.max_step;
   double rem_coef_width = 0.0, rem_tol = 1.0;  // the limiting remainder of the last step
   while (st.t < t_end) {
@@ -282,6 +294,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       boxh[i] = hull(st.box[i], yc[i]);
       tol[i] = std::max(options_.abs_tol, options_.rel_tol * st.box[i].width());
     }
+    const int K = thin_step(boxh) ? options_.thin_order : options_.order;
     // Taylor coefficients of the centre trajectory; step size from their decay.
     ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
     double h = std::min({options_.max_step, remaining, 1.25 * h_prev});

@@ -31,6 +31,10 @@ namespace vnmpc {
 struct ValidatedIntegratorOptions {
   /// Taylor order K (2..40).
   int order = 18;
+  /// Taylor order for point-like steps (the set, the parameter box and the input box all
+  /// narrower than jacobian_split_width, relative for parameters): there rounding, not
+  /// overestimation, makes the width, and the longer steps of a higher order round less.
+  int thin_order = 20;
   /// Order of the Jacobian part of the mean-value form (<= order). The Taylor terms above it
   /// are enclosed directly over the set: they are tiny, and their gradients cost the most.
   int jacobian_order = 6;

@@ -8,6 +8,7 @@
 //
 // Memory is allocated once, in the constructor; run() does not allocate.
 
+#include <cstdint>
 #include <vector>
 
 #include "model/expression.h"
@@ -41,11 +42,14 @@ class TaylorEvaluator {
 
   /// Gradient sizes up to this use the fast accumulated sums; larger ones are exact term by term.
   static constexpr int kMaxGradAccumulators = 32;
+  /// Gradient sizes up to this skip the directions a node cannot depend on (bit masks).
+  static constexpr int kMaxMaskedGrad = 64;
 
  private:
   int at(int node, int k) const { return node * (max_order_ + 1) + k; }
   void node_order(int i, int k);
   void node_grad(int i, int k);
+  void compute_masks(const Seeds& seeds);
 
   const ExprGraph& graph_;
   int max_order_;
@@ -54,6 +58,9 @@ class TaylorEvaluator {
   std::vector<int> state_node_;
   std::vector<Interval> val_;   // node x order
   std::vector<Interval> grad_;  // node x order x max_grad
+  // Per node, the gradient directions it may depend on at some order (bit d: direction d);
+  // the other directions' gradients are exactly zero, so their product terms are skipped.
+  std::vector<std::uint64_t> mask_;
 };
 
 }  // namespace vnmpc::internal

@@ -149,7 +149,12 @@ Subcommand add_bench(CLI::App& root) {
   app->add_option("--min-seconds", o->min_seconds,
                   "Repeat each problem until this much time, for the median")
       ->capture_default_str();
-  app->add_option("--order", o->integrator.order, "Taylor order")->capture_default_str();
+  app->add_option("--order", o->integrator.order, "Taylor order (wide sets)")
+      ->capture_default_str();
+  app->add_option("--thin-order", o->integrator.thin_order,
+                  "Taylor order for point-like steps (set, parameters and input all thinner than "
+                  "1e-6)")
+      ->capture_default_str();
   app->add_option("--jacobian-order", o->integrator.jacobian_order, "Order of the Jacobian part")
       ->capture_default_str();
   app->add_option("--abs-tol", o->integrator.abs_tol, "Local error target per step")

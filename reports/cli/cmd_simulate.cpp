@@ -120,7 +120,12 @@ Subcommand add_simulate(CLI::App& root) {
                   "this length (s)");
   app->add_option("--t-end", o->t_end, "End time (s)")->required();
   app->add_option("--out", o->out, "Output TUBE.csv")->required();
-  app->add_option("--order", o->integrator.order, "Taylor order")->capture_default_str();
+  app->add_option("--order", o->integrator.order, "Taylor order (wide sets)")
+      ->capture_default_str();
+  app->add_option("--thin-order", o->integrator.thin_order,
+                  "Taylor order for point-like steps (set, parameters and input all thinner than "
+                  "1e-6)")
+      ->capture_default_str();
   app->add_option("--abs-tol", o->integrator.abs_tol, "Local error target per step")
       ->capture_default_str();
   app->add_option("--rel-tol", o->integrator.rel_tol, "Local error target relative to width")
