@@ -205,7 +205,7 @@ StageResult identification_stage(const std::string& data_dir, reports::OutputSet
   ParamBox prior;
   for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
   SiviaOptions so;
-  so.max_seconds = 4.0;
+  so.max_seconds = 2.0;  // the hull is exact after the first box; the rest refines the paving
   so.eps = {0.002, 0.0005};
   SiviaSummary summary;
   const Paving paving = sivia(data, prior, so, summary);
@@ -229,9 +229,9 @@ StageResult identification_stage(const std::string& data_dir, reports::OutputSet
      << reports::fmt(summary.seconds, 3) << " s.\n\n"
      << reports::markdown_table(
             {"p", "SIVIA hull", "truth inside", "LSMI", "LSMI error", "truth", "paper"}, rows)
-     << "\nThe SIVIA hull is still wide: the box contractors are weak on 7 parameters with wide "
-        "interval regressors "
-        "(see README).\n";
+     << "\nEvery box is contracted to the exact hull of its feasible polytope (certified linear "
+        "programs), so the SIVIA hull is the exact one; it is wide because the pendulum equation "
+        "has no input: it fixes only the ratios of mu3, mu4, mug and fv2 (see README).\n";
   {
     // Projection of the paving on (mu2, fv1), with the LSMI estimate and the truth.
     reports::Figure fig;
@@ -278,7 +278,7 @@ int run_demo(const DemoOptions& options) {
   stages.push_back(interval_stage());
   status("demo: filters on the bundled recording ...");
   stages.push_back(filter_stage(options.data, out, dir));
-  status("demo: identification (LSMI, SIVIA limited to 4 s) ...");
+  status("demo: identification (LSMI, exact polytope hull, SIVIA limited to 2 s) ...");
   stages.push_back(identification_stage(options.data, out, dir));
   status("demo: validated simulation (B1p tube, B3 split in 8) ...");
   stages.push_back(simulation_stage(out, dir));
