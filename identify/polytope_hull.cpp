@@ -21,14 +21,17 @@ constexpr double kPivotTol = 1e-9;
 // inequality only loosens the bound).
 struct Linearized {
   std::size_t k = 0;
-  std::vector<double> g;     // count x k
-  std::vector<double> h;     // count
-  std::vector<double> norm;  // the factor each inequality was divided by
-  std::vector<int> source;   // 2 * row + side
+  std::vector<double> g;      // count x k (row-major while built, then per component: gt)
+  std::vector<double> gt;     // k x count: component j of every normal, contiguous
+  std::vector<double> h;      // count
+  std::vector<double> norm;   // the factor each inequality was divided by
+  std::vector<int> source;    // 2 * row + side
+  std::vector<int> index_of;  // 2 * rows: the inequality of each source, or -1 if left out
   std::size_t count() const { return h.size(); }
 };
 
-Linearized linearize(const IdmData& data, const std::vector<double>& eps, const ParamBox& box) {
+Linearized linearize(const IdmData& data, const std::vector<double>& eps, const ParamBox& box,
+                     const std::vector<double>& mid, const std::vector<double>& radius) {
   Linearized lin;
   const std::size_t k = box.size();
   lin.k = k;
@@ -47,6 +50,7 @@ Linearized linearize(const IdmData& data, const std::vector<double>& eps, const 
     }
   }
   lin.g.reserve(2 * data.rows.size() * k);
+  lin.index_of.assign(2 * data.rows.size(), -1);
   std::vector<double> up(k), down(k);
   for (std::size_t r = 0; r < data.rows.size(); ++r) {
     const IdmRow& row = data.rows[r];
@@ -55,7 +59,7 @@ Linearized linearize(const IdmData& data, const std::vector<double>& eps, const 
     // lower: -sum (c + rad alpha) p <= e + hi(b) + sum rad beta
     double h_up = e - row.b.lo(), h_down = e + row.b.hi();
     for (std::size_t j = 0; j < k; ++j) {
-      const double c = row.a[j].mid(), rad = row.a[j].rad();
+      const double c = mid[r * k + j], rad = radius[r * k + j];
       up[j] = c - rad * alpha[j];
       down[j] = -(c + rad * alpha[j]);
       h_up += rad * beta[j];
@@ -74,8 +78,14 @@ Linearized linearize(const IdmData& data, const std::vector<double>& eps, const 
       for (std::size_t j = 0; j < k; ++j) lin.g.push_back(coef[j] * width[j] / n);
       lin.h.push_back(h / n);
       lin.norm.push_back(n);
+      lin.index_of[2 * r + static_cast<std::size_t>(side)] = static_cast<int>(lin.source.size());
       lin.source.push_back(static_cast<int>(2 * r) + side);
     }
+  }
+  const std::size_t m = lin.count();
+  lin.gt.resize(k * m);
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j = 0; j < k; ++j) lin.gt[j * m + i] = lin.g[i * k + j];
   }
   return lin;
 }
@@ -90,20 +100,24 @@ struct LpOutcome {
   int pivots = 0;
 };
 
-// Dual simplex on  max c.s  s.t.  G s <= h,  0 <= s <= 1.  Starts from the box corner that
-// maximises c (dual feasible for any c) and keeps y >= 0 throughout; enters the most violated
-// inequality, leaves by the ratio test. No violated inequality: optimal. No admissible leaving
-// index: the primal is infeasible and (y, entering) is a dual ray.
-LpOutcome dual_simplex(const Linearized& lin, const Eigen::VectorXd& c, int max_pivots) {
+// Dual simplex on  max c.s  s.t.  G s <= h,  0 <= s <= 1.  Starts from `start` when it is a
+// dual feasible basis, else from the box corner that maximises c (dual feasible for any c), and
+// keeps y >= 0 throughout; enters the most violated inequality, leaves by the ratio test. No
+// violated inequality: optimal. No admissible leaving index: the primal is infeasible and
+// (y, entering) is a dual ray.
+LpOutcome dual_simplex(const Linearized& lin, const Eigen::VectorXd& c, int max_pivots,
+                       const std::vector<int>* start) {
   const std::size_t k = lin.k;
   const std::size_t m = lin.count();
   LpOutcome out;
   out.basis.resize(k);
   out.y.resize(k);
-  for (std::size_t j = 0; j < k; ++j) {
-    out.basis[j] = static_cast<int>(c[j] >= 0.0 ? m + j : m + k + j);
-    out.y[j] = std::fabs(c[j]);
-  }
+  auto corner = [&] {
+    for (std::size_t j = 0; j < k; ++j) {
+      out.basis[j] = static_cast<int>(c[j] >= 0.0 ? m + j : m + k + j);
+      out.y[j] = std::fabs(c[j]);
+    }
+  };
   auto normal_into = [&](int i, double* row, double& rhs) {
     const std::size_t idx = static_cast<std::size_t>(i);
     if (idx < m) {
@@ -118,6 +132,28 @@ LpOutcome dual_simplex(const Linearized& lin, const Eigen::VectorXd& c, int max_
   };
   Eigen::MatrixXd rows(k, k);  // the basis normals, one per row
   Eigen::VectorXd hb(k), gr(k), normal(k);
+  std::vector<double> violation(m);
+  bool warm = start != nullptr && start->size() == k;
+  if (warm) {
+    // c = rows^T y with y >= 0 (up to rounding), else a cold start.
+    for (std::size_t j = 0; j < k; ++j) {
+      out.basis[j] = (*start)[j];
+      normal_into(out.basis[j], normal.data(), hb[j]);
+      rows.row(static_cast<Eigen::Index>(j)) = normal.transpose();
+    }
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(rows.transpose());
+    if (lu.isInvertible()) {
+      const Eigen::VectorXd y = lu.solve(c);
+      const double ymax = y.cwiseAbs().maxCoeff();
+      for (std::size_t j = 0; j < k && warm; ++j) {
+        if (!(y[j] >= -1e-9 * std::max(1.0, ymax))) warm = false;
+        out.y[j] = std::max(y[j], 0.0);
+      }
+    } else {
+      warm = false;
+    }
+  }
+  if (!warm) corner();
   for (int pivot = 0;; ++pivot) {
     for (std::size_t j = 0; j < k; ++j) {
       normal_into(out.basis[j], normal.data(), hb[j]);
@@ -125,14 +161,17 @@ LpOutcome dual_simplex(const Linearized& lin, const Eigen::VectorXd& c, int max_
     }
     const Eigen::PartialPivLU<Eigen::MatrixXd> lu(rows);
     out.s = lu.solve(hb);
-    // Most violated inequality.
+    // Most violated inequality (component by component: the loops vectorise).
+    for (std::size_t i = 0; i < m; ++i) violation[i] = -lin.h[i];
+    for (std::size_t j = 0; j < k; ++j) {
+      const double sj = out.s[j];
+      const double* gj = &lin.gt[j * m];
+      for (std::size_t i = 0; i < m; ++i) violation[i] += gj[i] * sj;
+    }
     double worst = kFeasibilityTol;
     int enter = -1;
     for (std::size_t i = 0; i < m; ++i) {
-      const double* g = &lin.g[i * k];
-      double v = -lin.h[i];
-      for (std::size_t j = 0; j < k; ++j) v += g[j] * out.s[j];
-      if (v > worst) worst = v, enter = static_cast<int>(i);
+      if (violation[i] > worst) worst = violation[i], enter = static_cast<int>(i);
     }
     for (std::size_t j = 0; j < k; ++j) {
       if (out.s[j] - 1.0 > worst) worst = out.s[j] - 1.0, enter = static_cast<int>(m + j);
@@ -197,9 +236,17 @@ double certified_bound(const IdmData& data, const std::vector<double>& eps, cons
 }  // namespace
 
 PolytopeHull::PolytopeHull(const IdmData& data, std::vector<double> eps, int max_pivots)
-    : data_(data), eps_(std::move(eps)), max_pivots_(max_pivots) {}
+    : data_(data), eps_(std::move(eps)), max_pivots_(max_pivots) {
+  for (const IdmRow& row : data.rows) {
+    for (const Interval& a : row.a) {
+      mid_.push_back(a.mid());
+      rad_.push_back(a.rad());
+    }
+  }
+}
 
-ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats) const {
+ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats, const Bases* warm,
+                            Bases* bases) const {
   const std::size_t k = box.size();
   ParamBox out = box;
   if (k == 0 || data_.rows.empty()) return out;
@@ -207,13 +254,14 @@ ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats) const
     if (x.is_empty()) return out;
     if (!x.is_bounded()) return out;  // no scaling for an unbounded side: left to other contractors
   }
-  const Linearized lin = linearize(data_, eps_, box);
+  const Linearized lin = linearize(data_, eps_, box, mid_, rad_);
   struct One {
     double bound = std::numeric_limits<double>::infinity();
     double primal = -std::numeric_limits<double>::infinity();
     bool empty = false;
     LpStatus status = LpStatus::kPivotLimit;
     int pivots = 0;
+    std::vector<int> basis;  // box-independent ids, if optimal
   };
   std::vector<One> results(2 * k);
   tbb::parallel_for(std::size_t{0}, 2 * k, [&](std::size_t task) {
@@ -224,7 +272,29 @@ ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats) const
     if (!(width > 0.0)) return;  // a point stays a point
     Eigen::VectorXd c = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(k));
     c[static_cast<Eigen::Index>(j)] = sign;
-    const LpOutcome lp = dual_simplex(lin, c, max_pivots_);
+    // The warm basis in this box's inequality indices (a left-out row: cold start).
+    std::vector<int> start;
+    if (warm != nullptr && task < warm->size() && (*warm)[task].size() == k) {
+      for (int id : (*warm)[task]) {
+        if (id >= 0) {
+          const int i = static_cast<std::size_t>(id) < lin.index_of.size()
+                            ? lin.index_of[static_cast<std::size_t>(id)]
+                            : -1;
+          if (i < 0) break;
+          start.push_back(i);
+        } else {
+          start.push_back(static_cast<int>(lin.count()) - 1 - id);  // -1-j: s_j <= 1, ...
+        }
+      }
+    }
+    const LpOutcome lp = dual_simplex(lin, c, max_pivots_, start.size() == k ? &start : nullptr);
+    if (lp.status == LpStatus::kOptimal) {
+      for (int i : lp.basis) {
+        r.basis.push_back(static_cast<std::size_t>(i) < lin.count()
+                              ? lin.source[static_cast<std::size_t>(i)]
+                              : static_cast<int>(lin.count()) - 1 - i);
+      }
+    }
     r.status = lp.status;
     r.pivots = lp.pivots;
     std::vector<std::pair<int, double>> mu;
@@ -275,6 +345,10 @@ ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats) const
     if (std::isfinite(r.primal)) {
       gap = std::max(gap, (r.bound - r.primal) / (box[j].hi() - box[j].lo()));
     }
+  }
+  if (bases != nullptr) {
+    bases->resize(2 * k);
+    for (std::size_t task = 0; task < 2 * k; ++task) (*bases)[task] = results[task].basis;
   }
   if (stats != nullptr) {
     stats->lp_solved += solved;

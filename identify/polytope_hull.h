@@ -38,16 +38,24 @@ class PolytopeHull {
  public:
   PolytopeHull(const IdmData& data, std::vector<double> eps, int max_pivots = 2000);
 
+  /// The optimal bases of the 2k programs (max p_0, min p_0, max p_1, ...), in box-independent
+  /// constraint ids; an optimal basis stays dual feasible in any sub-box, so a child box starts
+  /// its programs from its parent's bases (a few pivots instead of a cold start).
+  using Bases = std::vector<std::vector<int>>;
+
   /// The certified hull of the consistent parameters in `box`: every consistent p of `box` lies
   /// in the result. An empty first component means the box was proved to hold none.
+  /// `warm` (may be null) seeds the programs; `bases` (may be null) receives their optimal bases.
   /// Thread-safe; the 2k programs run in parallel (TBB).
-  ParamBox hull(const ParamBox& box, PolytopeHullStats* stats = nullptr) const;
+  ParamBox hull(const ParamBox& box, PolytopeHullStats* stats = nullptr,
+                const Bases* warm = nullptr, Bases* bases = nullptr) const;
 
  private:
   struct Program;
   const IdmData& data_;
   std::vector<double> eps_;
   int max_pivots_;
+  std::vector<double> mid_, rad_;  // rows x k: centre and radius of each coefficient
 };
 
 /// PolytopeHull as a contractor (one pass: the hull is already a fix point).

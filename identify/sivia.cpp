@@ -180,7 +180,12 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
   const PolytopeHull polytope(data, options.eps);
   std::vector<double> scale;
   for (const auto& x : prior) scale.push_back(std::max(x.width(), 1e-300));
-  std::vector<ParamBox> frontier{prior};
+  // Each box travels with its parent's optimal LP bases (warm starts).
+  struct Pending {
+    ParamBox box;
+    PolytopeHull::Bases bases;
+  };
+  std::vector<Pending> frontier{{prior, {}}};
   std::mutex mutex;
   while (!frontier.empty()) {
     const double elapsed =
@@ -189,14 +194,14 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
       summary.status = summary.boxes_processed >= options.max_boxes ? SiviaStatus::kBoxLimit
                                                                     : SiviaStatus::kTimeLimit;
       // Unprocessed boxes stay in the answer as boundary: the enclosure remains sound.
-      for (auto& b : frontier) paving.boundary.push_back(std::move(b));
+      for (auto& b : frontier) paving.boundary.push_back(std::move(b.box));
       summary.boundary = static_cast<int>(paving.boundary.size());
       break;
     }
-    std::vector<ParamBox> next;
+    std::vector<Pending> next;
     bool out_of_time = false;
     tbb::parallel_for(std::size_t{0}, frontier.size(), [&](std::size_t i) {
-      ParamBox box = frontier[i];
+      ParamBox box = frontier[i].box;
       if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
           options.max_seconds) {
         // Left unprocessed: kept as boundary, so the enclosure stays sound.
@@ -206,9 +211,10 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
         return;
       }
       bool exact_hull = false;
+      PolytopeHull::Bases bases;
       if (options.polytope_hull) {
         PolytopeHullStats stats;
-        box = polytope.hull(box, &stats);
+        box = polytope.hull(box, &stats, &frontier[i].bases, &bases);
         exact_hull = stats.exact;
         std::lock_guard<std::mutex> lock(mutex);
         summary.lp_solved += stats.lp_solved;
@@ -221,7 +227,7 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
         combined.contract(box);
         if (!is_empty_box(box)) contractor.contract(box);
       }
-      std::vector<ParamBox> children;
+      std::vector<Pending> children;
       int kind = 0;  // 0 outside, 1 inside, 2 boundary, 3 bisected
       if (is_empty_box(box)) {
         kind = 0;
@@ -242,10 +248,10 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
         } else {
           kind = 3;
           const auto [l, r] = box[widest].bisect();
-          children.push_back(box);
-          children.back()[widest] = l;
-          children.push_back(box);
-          children.back()[widest] = r;
+          children.push_back({box, bases});
+          children.back().box[widest] = l;
+          children.push_back({box, std::move(bases)});
+          children.back().box[widest] = r;
         }
       }
       std::lock_guard<std::mutex> lock(mutex);
@@ -259,7 +265,7 @@ Paving sivia(const IdmData& data, const ParamBox& prior, const SiviaOptions& opt
     if (progress) progress(summary.boxes_processed);
     if (out_of_time) {
       summary.status = SiviaStatus::kTimeLimit;
-      for (auto& b : frontier) paving.boundary.push_back(std::move(b));
+      for (auto& b : frontier) paving.boundary.push_back(std::move(b.box));
       break;
     }
   }

@@ -107,6 +107,9 @@ int run_identify(IdentifyOptions o) {
                  {"boundary", summary.boundary},
                  {"outside", summary.outside}};
   sj["rows"] = data.rows.size();
+  sj["linear_programs"] = {{"solved", summary.lp_solved},
+                           {"pivots", summary.lp_pivots},
+                           {"at_pivot_limit", summary.lp_pivot_limit}};
   sj["seconds"] = summary.seconds;
   nlohmann::json sp = nlohmann::json::object();
   for (std::size_t j = 0; j < hull.size(); ++j) {

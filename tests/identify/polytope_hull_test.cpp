@@ -178,6 +178,22 @@ TEST(PolytopeHull, PendulumTruthInsideAndTighterThanTheBoxContractors) {
       std::printf("[figure]   %d programs, %d pivots, %d at the pivot limit, gap %.2g\n",
                   stats.lp_solved, stats.iterations, stats.iteration_limit, stats.max_relative_gap);
       EXPECT_TRUE(stats.exact);
+      // A child box started from the parent's optimal bases: the same hull in fewer pivots.
+      PolytopeHull::Bases bases;
+      lp.hull(prior, nullptr, nullptr, &bases);
+      ParamBox child = h;
+      child[5] = child[5].bisect().first;
+      PolytopeHullStats cold_stats, warm_stats;
+      const ParamBox cold = lp.hull(child, &cold_stats);
+      const ParamBox warm = lp.hull(child, &warm_stats, &bases);
+      ASSERT_EQ(cold[0].is_empty(), warm[0].is_empty());
+      for (std::size_t j = 0; j < h.size() && !cold[0].is_empty(); ++j) {
+        EXPECT_NEAR(warm[j].lo(), cold[j].lo(), 1e-12 * prior[j].width());
+        EXPECT_NEAR(warm[j].hi(), cold[j].hi(), 1e-12 * prior[j].width());
+      }
+      EXPECT_LE(warm_stats.iterations, cold_stats.iterations);
+      std::printf("[figure]   child box: %d pivots cold, %d warm\n", cold_stats.iterations,
+                  warm_stats.iterations);
     }
   }
 }
