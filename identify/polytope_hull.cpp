@@ -21,7 +21,7 @@ constexpr double kPivotTol = 1e-9;
 // inequality only loosens the bound).
 struct Linearized {
   std::size_t k = 0;
-  std::vector<double> g;      // count x k (row-major while built, then per component: gt)
+  std::vector<double> g;      // count x k, row-major: the normals, for the basis matrices
   std::vector<double> gt;     // k x count: component j of every normal, contiguous
   std::vector<double> h;      // count
   std::vector<double> norm;   // the factor each inequality was divided by
