@@ -5,6 +5,7 @@ set(VNMPC_MODEL_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/ode_model.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/parameter_set.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/taylor_evaluator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/affine_taylor.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/validated_integrator.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/point_integrator.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/benchmark_problems.cpp

@@ -7,10 +7,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "model/internal/affine_taylor.h"
 #include "model/internal/taylor_evaluator.h"
 
 namespace vnmpc {
 
+using internal::AffineTaylorEvaluator;
 using internal::TaylorEvaluator;
 
 std::string ValidatedIntegratorOptions::validate() const {
@@ -65,13 +67,19 @@ std::vector<Interval> Tube::at(double t) const {
 }
 
 struct ValidatedIntegrator::Workspace {
-  Workspace(const OdeModel& model, int order, int max_grad)
+  Workspace(const OdeModel& model, int order, int max_grad, int max_symbols)
       : center(model.graph(), order, 0),
         jac(model.graph(), order, max_grad),
-        rem(model.graph(), order + 1, 0) {}
+        rem(model.graph(), order + 1, 0),
+        affine(model.graph(), order, max_symbols) {}
   TaylorEvaluator center, jac, rem;
+  AffineTaylorEvaluator affine;
+  std::vector<AffineTaylorEvaluator::Input> ay, au, ap;  // the affine pass's inputs
+  std::vector<AffineTaylorEvaluator::Input> flow;        // the Taylor polynomial at h, per state
+  std::vector<Interval> r_in;
   std::vector<Interval> graph_values, jd;
-  std::vector<Interval> coef_hull, grad_hull;  // states x (K+1) [x G]: the set's coefficients
+  std::vector<Interval> coef_hull, grad_hull,
+      coef_mv;  // states x (K+1) [x G]: the set's coefficients
   TaylorEvaluator::Seeds seeds;
 };
 
@@ -89,7 +97,10 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
     throw std::invalid_argument("ValidatedIntegratorOptions: " + why);
   }
   const int max_grad = model.n_states() + model.n_params() + model.n_inputs();
-  ws_ = std::make_unique<Workspace>(model, std::max(options_.order, options_.thin_order), max_grad);
+  const int max_symbols =
+      model.n_params() + (options_.max_input_symbols + 1) * model.n_inputs() + model.n_states();
+  ws_ = std::make_unique<Workspace>(model, std::max(options_.order, options_.thin_order), max_grad,
+                                    max_symbols);
   // States that f depends on (cutting the others cannot tighten anything).
   used_state_.assign(model.n_states(), false);
   const auto& nodes = model.graph().nodes();
@@ -294,7 +305,11 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       boxh[i] = hull(st.box[i], yc[i]);
       tol[i] = std::max(options_.abs_tol, options_.rel_tol * st.box[i].width());
     }
-    const int K = thin_step(boxh) ? options_.thin_order : options_.order;
+    const bool thin_now = thin_step(boxh);
+    const int K = thin_now ? options_.thin_order : options_.order;
+    // Point-like sets keep the mean-value form (rounding dominates there, and the interval
+    // Jacobian of a point is tight); wider sets use the affine flow.
+    bool affine = options_.affine && !thin_now;
     // Taylor coefficients of the centre trajectory; step size from their decay.
     ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
     double h = std::min({options_.max_step, remaining, 1.25 * h_prev});
@@ -316,7 +331,71 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     auto& gh = ws_->grad_hull;
     ch.assign(static_cast<std::size_t>(n) * (K + 1), Interval::empty());
     gh.assign(static_cast<std::size_t>(n) * (KJ + 1) * G, Interval::empty());
-    {
+    const int NA = S + n;  // affine symbols: the S symbols, then the n remainder components
+    if (affine) {
+      // The set as affine forms over normalised symbols: symbol c is sigma_c = m_c + rho_c e_c,
+      // remainder component l is r_l = m_l + rho_l e_{S+l}; y = yhat + A sigma + B r.
+      auto& ay = ws_->ay;
+      auto& au = ws_->au;
+      auto& ap = ws_->ap;
+      ay.resize(n);
+      au.resize(m);
+      ap.resize(np);
+      for (int i = 0; i < n; ++i) {
+        ay[i].l.assign(NA, 0.0);
+        Interval centre(st.center[i]);
+        double err = 0.0;
+        for (int c = 0; c < S; ++c) {
+          const Interval a(st.a[i * S + c]);
+          centre += a * st.symbols[c].mid();
+          const Interval coef = a * Interval(st.symbols[c].rad());
+          ay[i].l[c] = coef.mid();
+          err = internal::add_up(err, coef.rad());
+        }
+        for (int l = 0; l < n; ++l) {
+          const Interval b(st.b[i * n + l]);
+          centre += b * st.r[l].mid();
+          const Interval coef = b * Interval(st.r[l].rad());
+          ay[i].l[S + l] = coef.mid();
+          err = internal::add_up(err, coef.rad());
+        }
+        ay[i].c = centre.mid();
+        ay[i].r = internal::add_up(err, centre.rad());
+      }
+      auto constant = [&](AffineTaylorEvaluator::Input& in, const Interval& v) {
+        in.l.assign(NA, 0.0);
+        in.c = v.mid();
+        in.r = v.rad();
+      };
+      auto symbol = [&](AffineTaylorEvaluator::Input& in, const Interval& base, int c) {
+        constant(in, base + st.symbols[c].mid());
+        in.l[c] = st.symbols[c].rad();
+      };
+      for (int j = 0; j < np; ++j) constant(ap[j], p_hat[j]);
+      for (int l = 0; l < m; ++l) constant(au[l], input[l].is_point() ? input[l] : u_hat[l]);
+      for (int c = 0; c < S; ++c) {
+        const int code = st.symbol_param[c];
+        if (code >= 0) symbol(ap[code], p_hat[code], c);
+      }
+      for (int l = 0; l < m; ++l) {
+        if (input_symbol[l] >= 0) symbol(au[l], u_hat[l], input_symbol[l]);
+      }
+      if (!ws_->affine.run(ay, au, ap, NA, K)) {
+        // A denominator's affine range contains zero: this step uses the mean-value form.
+        affine = false;
+        ++summary.mean_value_steps;
+      }
+      for (int i = 0; i < n && affine; ++i) {
+        for (int k = 0; k <= K; ++k) ch[i * (K + 1) + k] = ws_->affine.coef(i, k).range();
+        const Interval tight = intersect(ch[i * (K + 1)], boxh[i]);
+        if (!tight.is_empty()) ch[i * (K + 1)] = tight;
+      }
+    }
+    // Coefficients and Jacobian over the set for the mean-value form: the hull over sub-boxes of
+    // boxh (cut along the widest used states), intersected with what is known already.
+    auto mean_value_coefficients = [&](bool intersect_known) {
+      auto& cm = ws_->coef_mv;
+      cm.assign(ch.size(), Interval::empty());
       cut.clear();
       std::iota(order.begin(), order.end(), 0);
       std::sort(order.begin(), order.end(),
@@ -339,7 +418,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         ws_->jac.run(sub.data(), input.data(), params.data(), K, G, &seeds, KJ);
         for (int i = 0; i < n; ++i) {
           for (int k = 0; k <= K; ++k)
-            ch[i * (K + 1) + k] = hull(ch[i * (K + 1) + k], ws_->jac.coef(i, k));
+            cm[i * (K + 1) + k] = hull(cm[i * (K + 1) + k], ws_->jac.coef(i, k));
           for (int k = 0; k <= KJ; ++k) {
             for (int d = 0; d < G; ++d) {
               Interval& g = gh[(static_cast<std::size_t>(i) * (KJ + 1) + k) * G + d];
@@ -348,7 +427,12 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
           }
         }
       }
-    }
+      for (std::size_t x = 0; x < ch.size(); ++x) {
+        const Interval both = intersect(ch[x], cm[x]);
+        ch[x] = intersect_known && !both.is_empty() ? both : cm[x];
+      }
+    };
+    if (!affine) mean_value_coefficients(false);
     auto set_coef = [&](int i, int k) -> const Interval& { return ch[i * (K + 1) + k]; };
     auto set_grad = [&](int i, int k, int d) -> const Interval& {
       return gh[(static_cast<std::size_t>(i) * (KJ + 1) + k) * G + d];
@@ -446,50 +530,103 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     h_prev = h;
 
-    // Polynomial split at KJ: the low part in mean-value form (centre + Jacobian over the set),
-    // the high part enclosed directly over the set.
-    for (int i = 0; i < n; ++i) {
-      Interval high(0.0);
-      for (int k = K; k > KJ; --k) high = (high + set_coef(i, k)) * hI;
-      for (int k = KJ; k > 0; --k) high = high * hI;
-      Interval low = ws_->center.coef(i, KJ);
-      for (int k = KJ - 1; k >= 0; --k) low = low * hI + ws_->center.coef(i, k);
-      phi[i] = low + high;
-    }
-    std::vector<Interval>& jd = ws_->jd;
-    jd.resize(static_cast<std::size_t>(n) * G);  // no allocation after the first step
-    for (int i = 0; i < n; ++i) {
-      for (int d = 0; d < G; ++d) {
-        Interval acc = set_grad(i, KJ, d);
-        for (int k = KJ - 1; k >= 0; --k) acc = acc * hI + set_grad(i, k, d);
-        jd[i * G + d] = acc;
+    // The remainder r enters the update below through r_in: the box r itself (mean-value
+    // form), or [-1, 1]^n (affine form: the flow's remainder columns are in normalised symbols).
+    auto& r_in = ws_->r_in;
+    r_in.assign(n, Interval(-1.0, 1.0));
+    bool use_affine = affine;
+    if (use_affine) {
+      double worst_fraction = 0.0;  // the largest share of the nonlinear error in a component
+      // The flow y(t + h) = sum_k h^k y^[k] + z as an affine form over the symbols:
+      // c + L e + M e_r + [-E, E]. With e_c = (sigma_c - m_c) / rho_c the symbol part becomes
+      // A' sigma with A' = L / rho (rounded; the difference and the shift -A' m go to e).
+      auto& flow = ws_->flow;
+      flow.resize(n);
+      for (int i = 0; i < n; ++i) {
+        ws_->affine.polynomial(i, K, hI, flow[i]);
+        const auto& f = flow[i];
+        Interval ei = Interval(f.c) + symmetric(f.r) + z[i];
+        double spread = f.r;  // for the direct enclosure: sum |L| + |M| + E
+        for (int c = 0; c < S; ++c) {
+          const double lc = f.l[c];
+          spread = internal::add_up(spread, std::fabs(lc));
+          const Interval& sym = st.symbols[c];
+          const double rho = sym.rad();
+          if (!(rho > 0.0)) {
+            anew[i * S + c] = 0.0;
+            ei += Interval(lc) * Interval(-1.0, 1.0);
+            continue;
+          }
+          const double ac = lc / rho;
+          anew[i * S + c] = ac;
+          const Interval exact = Interval(lc) / Interval(rho);  // contains L / rho
+          ei += (exact - ac) * (sym - sym.mid()) - Interval(ac) * sym.mid();
+        }
+        for (int l = 0; l < n; ++l) {
+          const double ml = f.l[S + l];
+          spread = internal::add_up(spread, std::fabs(ml));
+          mr[i * n + l] = Interval(ml);
+          mid_mr(i, l) = ml;
+        }
+        e[i] = ei;
+        dir[i] = Interval(f.c) + symmetric(spread) + z[i];
+        if (spread > 0.0) worst_fraction = std::max(worst_fraction, f.r / spread);
       }
-      for (int l = 0; l < n; ++l) jy[i * n + l] = jd[i * G + l];
+      // Where the set is so wide that the affine forms' nonlinear errors dominate, this step
+      // uses the mean-value form (Jacobian over sub-boxes) instead.
+      if (worst_fraction > options_.affine_max_error_share) {
+        use_affine = false;
+        mean_value_coefficients(true);
+        ++summary.mean_value_steps;
+      }
     }
+    if (!use_affine) {
+      for (int l = 0; l < n; ++l) r_in[l] = st.r[l];
+      // Polynomial split at KJ: the low part in mean-value form (centre + Jacobian over the set),
+      // the high part enclosed directly over the set.
+      for (int i = 0; i < n; ++i) {
+        Interval high(0.0);
+        for (int k = K; k > KJ; --k) high = (high + set_coef(i, k)) * hI;
+        for (int k = KJ; k > 0; --k) high = high * hI;
+        Interval low = ws_->center.coef(i, KJ);
+        for (int k = KJ - 1; k >= 0; --k) low = low * hI + ws_->center.coef(i, k);
+        phi[i] = low + high;
+      }
+      std::vector<Interval>& jd = ws_->jd;
+      jd.resize(static_cast<std::size_t>(n) * G);  // no allocation after the first step
+      for (int i = 0; i < n; ++i) {
+        for (int d = 0; d < G; ++d) {
+          Interval acc = set_grad(i, KJ, d);
+          for (int k = KJ - 1; k >= 0; --k) acc = acc * hI + set_grad(i, k, d);
+          jd[i * G + d] = acc;
+        }
+        for (int l = 0; l < n; ++l) jy[i * n + l] = jd[i * G + l];
+      }
 
-    // Symbol sensitivities: Md = Jy A + direct terms; A' = mid(Md); E1 = (Md - A') D.
-    for (int i = 0; i < n; ++i) {
-      Interval e1(0.0);
-      for (int c = 0; c < S; ++c) {
-        Interval acc = symbol_dim[c] >= 0 ? jd[i * G + symbol_dim[c]] : Interval(0.0);
-        for (int l = 0; l < n; ++l) acc += jy[i * n + l] * st.a[l * S + c];
-        anew[i * S + c] = acc.mid();
-        e1 += (acc - anew[i * S + c]) * st.symbols[c];
+      // Symbol sensitivities: Md = Jy A + direct terms; A' = mid(Md); E1 = (Md - A') D.
+      for (int i = 0; i < n; ++i) {
+        Interval e1(0.0);
+        for (int c = 0; c < S; ++c) {
+          Interval acc = symbol_dim[c] >= 0 ? jd[i * G + symbol_dim[c]] : Interval(0.0);
+          for (int l = 0; l < n; ++l) acc += jy[i * n + l] * st.a[l * S + c];
+          anew[i * S + c] = acc.mid();
+          e1 += (acc - anew[i * S + c]) * st.symbols[c];
+        }
+        e[i] = phi[i] + e1 + z[i];
       }
-      e[i] = phi[i] + e1 + z[i];
-    }
-    // Mr = Jy B
-    for (int i = 0; i < n; ++i) {
-      for (int l = 0; l < n; ++l) {
-        Interval acc(0.0);
-        for (int q = 0; q < n; ++q) acc += jy[i * n + q] * st.b[q * n + l];
-        mr[i * n + l] = acc;
-        mid_mr(i, l) = acc.mid();
+      // Mr = Jy B
+      for (int i = 0; i < n; ++i) {
+        for (int l = 0; l < n; ++l) {
+          Interval acc(0.0);
+          for (int q = 0; q < n; ++q) acc += jy[i * n + q] * st.b[q * n + l];
+          mr[i * n + l] = acc;
+          mid_mr(i, l) = acc.mid();
+        }
       }
     }
     // New basis: QR of mid(Mr) with columns sorted by their size times the width of r.
     std::iota(perm.begin(), perm.end(), 0);
-    for (int l = 0; l < n; ++l) weight[l] = mid_mr.col(l).norm() * st.r[l].width();
+    for (int l = 0; l < n; ++l) weight[l] = mid_mr.col(l).norm() * r_in[l].width();
     std::stable_sort(perm.begin(), perm.end(), [&](int x, int y) { return weight[x] > weight[y]; });
     for (int l = 0; l < n; ++l) sorted.col(l) = mid_mr.col(perm[l]);
     qr.compute(sorted);
@@ -530,7 +667,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     for (int i = 0; i < n; ++i) {
       Interval acc(0.0);
-      for (int l = 0; l < n; ++l) acc += cmat[i * n + l] * st.r[l];
+      for (int l = 0; l < n; ++l) acc += cmat[i * n + l] * r_in[l];
       for (int l = 0; l < n; ++l) acc += qinv[i * n + l] * (e[l] - center_new[l]);
       rnew[i] = acc;
     }
@@ -541,12 +678,14 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       for (int c = 0; c < S; ++c) r_i += st.symbols[c] * anew[i * S + c];
       for (int l = 0; l < n; ++l) r_i += rnew[l] * q(i, l);
       rep[i] = r_i;
-      Interval d_i = phi[i] + z[i];
-      for (int l = 0; l < n; ++l) d_i += jy[i * n + l] * (boxh[l] - st.center[l]);
-      for (int c = 0; c < S; ++c) {
-        if (symbol_dim[c] >= 0) d_i += jd[i * G + symbol_dim[c]] * st.symbols[c];
+      if (!use_affine) {
+        Interval d_i = phi[i] + z[i];
+        for (int l = 0; l < n; ++l) d_i += jy[i * n + l] * (boxh[l] - st.center[l]);
+        for (int c = 0; c < S; ++c) {
+          if (symbol_dim[c] >= 0) d_i += ws_->jd[i * G + symbol_dim[c]] * st.symbols[c];
+        }
+        dir[i] = d_i;
       }
-      dir[i] = d_i;
       const Interval both = intersect(rep[i], dir[i]);
       if (both.is_empty() || !both.is_bounded() || both.width() > options_.blow_up_width)
         bad = true;

@@ -35,6 +35,13 @@ struct ValidatedIntegratorOptions {
   /// narrower than jacobian_split_width, relative for parameters): there rounding, not
   /// overestimation, makes the width, and the longer steps of a higher order round less.
   int thin_order = 20;
+  /// The flow over the set in affine arithmetic (the Taylor coefficients as affine forms in the
+  /// parameter, input and remainder symbols: internal/affine_taylor.h) instead of the
+  /// mean-value form with an interval Jacobian over the set.
+  bool affine = true;
+  /// A step whose affine flow has a component with more than this share of nonlinear error
+  /// (error radius / total radius) is redone in the mean-value form.
+  double affine_max_error_share = 0.1;
   /// Order of the Jacobian part of the mean-value form (<= order). The Taylor terms above it
   /// are enclosed directly over the set: they are tiny, and their gradients cost the most.
   int jacobian_order = 6;
@@ -96,6 +103,7 @@ struct ValidatedIntegratorSummary {
   double t_reached = 0.0;
   int steps = 0;
   int rejected_steps = 0;
+  int mean_value_steps = 0;  ///< wide steps done in the mean-value form (see Options::affine)
   double seconds = 0.0;
   std::string message;
   bool ok() const { return status == IntegrationStatus::kCompleted; }

@@ -15,6 +15,7 @@ endfunction()
 
 vnmpc_test(interval_test SOURCES model/interval_test.cpp LIBS vnmpc::model)
 vnmpc_test(taylor_evaluator_test SOURCES model/taylor_evaluator_test.cpp LIBS vnmpc::model)
+vnmpc_test(affine_taylor_test SOURCES model/affine_taylor_test.cpp LIBS vnmpc::model)
 vnmpc_test(parameter_set_test SOURCES model/parameter_set_test.cpp LIBS vnmpc::model)
 vnmpc_test(csv_table_test SOURCES filters/csv_table_test.cpp LIBS vnmpc::filters)
 vnmpc_test(butterworth_test SOURCES filters/butterworth_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -171,6 +172,39 @@ TEST(ValidatedIntegrator, EverySampledTrajectoryLiesInTheTube) {
   for (const auto& c : cases) check_case(model, c, {}, trajectories);
   std::printf("[soundness] total %ld sampled trajectories\n", trajectories);
   EXPECT_GE(trajectories, 10000);
+}
+
+// The two flow representations on their own: affine forms on every wide step (never falling
+// back), and the mean-value form alone.
+TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
+  FurutaPendulum model;
+  const auto boxes = paper_parameters().values;
+  const auto mid = paper_parameters().midpoint().values;
+  const Interval deg = pi() / Interval(180.0);
+  const Interval z(0.0);
+  const std::vector<Interval> rest{z, z, z, z};
+  const std::vector<Case> cases = {
+      {"B3", rest, mid, {{Interval(0.0, 0.25)}}, 0.16, 0.16, 600},
+      {"B3i", rest, mid, std::vector<std::vector<Interval>>(10, {Interval(0.0, 0.25)}), 0.016, 0.16,
+       600},
+      {"B4-2%",
+       {z, z, hull(Interval(149.0) * deg, Interval(150.0) * deg), z},
+       scaled(boxes, 0.02),
+       std::vector<std::vector<Interval>>(10, {Interval(-0.125, 0.125)}),
+       0.016,
+       0.16,
+       600},
+  };
+  ValidatedIntegratorOptions affine_only;
+  affine_only.affine_max_error_share = std::numeric_limits<double>::infinity();
+  ValidatedIntegratorOptions mean_value_only;
+  mean_value_only.affine = false;
+  long trajectories = 0;
+  for (const auto& c : cases) {
+    check_case(model, c, affine_only, trajectories);
+    check_case(model, c, mean_value_only, trajectories);
+  }
+  EXPECT_GE(trajectories, 3600);
 }
 
 // A second model, defined here and nowhere in the library: the integrator takes it unchanged.

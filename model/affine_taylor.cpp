@@ -1,0 +1,393 @@
+#include "model/internal/affine_taylor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "model/internal/rounding.h"
+
+namespace vnmpc::internal {
+
+namespace {
+
+constexpr double kU = 0x1p-52;  // twice the unit roundoff: a factor two of margin throughout
+constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+
+// A mutable affine form in the evaluator's storage.
+struct Form {
+  double* c;
+  double* l;
+  double* r;
+};
+
+// Sums of products of affine forms  sum_t w_t x_t y_t,  accumulated in round-to-nearest.
+//
+// For x = xc + X, y = yc + Y (X, Y the deviations, |X| <= rad x): x y = xc yc + xc Y + yc X + X Y.
+// The centre and the linear coefficients are summed in round-to-nearest; their rounding errors
+// are below gamma times the sum of the magnitudes of their terms (each term has at most two
+// roundings, the sums at most T additions: (T + 4) 2u covers both with a factor two, Higham
+// Thm 3.1), and since every symbol is in [-1, 1], the errors of all coefficients add up to at
+// most gamma times the sum over all of them. The nonlinear part |xc| ry + |yc| rx + rad x rad y
+// is a sum of non-negative terms, rounded up by a relative factor at the end.
+struct ProductSum {
+  double c = 0.0, ac = 0.0, al = 0.0, e = 0.0;
+  double* l = nullptr;
+  int n = 0;
+  int terms = 0;
+
+  void add(const AffineView& x, double xrad, const AffineView& y, double yrad, double w) {
+    const double xc = w * *x.c;
+    const double yc = *y.c;
+    const double aw = std::fabs(w);
+    const double p = xc * yc;
+    c += p;
+    ac += std::fabs(p);
+    for (int s = 0; s < n; ++s) {
+      const double t1 = xc * y.l[s];
+      const double t2 = yc * (w * x.l[s]);
+      l[s] += t1 + t2;
+      al += std::fabs(t1) + std::fabs(t2);
+    }
+    e += std::fabs(xc) * *y.r + std::fabs(yc) * (aw * *x.r) + aw * xrad * yrad;
+    ++terms;
+  }
+
+  // Writes the sum into z (z.l must be the array `l` accumulated into).
+  void finish(Form z) const {
+    *z.c = c;
+    const double t = static_cast<double>(terms);
+    const double gamma = (2.0 * t + 4.0) * kU;
+    const double err = mul_up(e, 1.0 + (3.0 * t + 8.0) * kU);
+    *z.r = add_up(add_up(err, mul_up(gamma, add_up(ac, al))), (4.0 * t + 4.0) * kTiny);
+  }
+};
+
+double radius_of(const double* l, double r, int n) {
+  double s = r;
+  for (int j = 0; j < n; ++j) s += std::fabs(l[j]);
+  return mul_up(s, 1.0 + (n + 4) * kU) + kTiny;
+}
+
+// z = x * w for an interval w: xc wm + X wm + (x - ... ) with |w - wm| <= wr.
+void scale(const AffineView& x, double xrad, const Interval& w, Form z, int n) {
+  const double wm = w.mid(), wr = w.rad();
+  *z.c = *x.c * wm;
+  double mag = std::fabs(*z.c);
+  for (int s = 0; s < n; ++s) {
+    z.l[s] = x.l[s] * wm;
+    mag += std::fabs(z.l[s]);
+  }
+  double e = mul_up(*x.r, std::fabs(wm));
+  e = add_up(e, mul_up(add_up(std::fabs(*x.c), xrad), wr));
+  *z.r = add_up(add_up(e, mul_up(mag, 2.0 * kU)), kTiny);
+}
+
+// z = x + sign * y.
+void add_forms(const AffineView& x, const AffineView& y, double sign, Form z, int n) {
+  *z.c = *x.c + sign * *y.c;
+  double mag = std::fabs(*z.c);
+  for (int s = 0; s < n; ++s) {
+    z.l[s] = x.l[s] + sign * y.l[s];
+    mag += std::fabs(z.l[s]);
+  }
+  *z.r = add_up(add_up(add_up(*x.r, *y.r), mul_up(mag, 2.0 * kU)), kTiny);
+}
+
+// z = f(x) by the linearisation f(xc) + f'(xc) X + remainder, where f(xc) and f'(xc) are given
+// as intervals and |remainder| <= rem_bound; or the plain interval `whole` (the range of f over
+// the range of x) when that is tighter.
+void linearised(const AffineView& x, const Interval& f0, const Interval& f1, double rem_bound,
+                const Interval& whole, Form z, int n) {
+  const double dm = f1.mid();
+  double lin_abs = 0.0, mag = 0.0;
+  for (int s = 0; s < n; ++s) {
+    z.l[s] = x.l[s] * dm;
+    lin_abs += std::fabs(x.l[s]);
+    mag += std::fabs(z.l[s]);
+  }
+  *z.c = f0.mid();
+  double e = f0.rad();
+  e = add_up(e, mul_up(f1.rad(), mul_up(lin_abs, 1.0 + (n + 4) * kU)));
+  e = add_up(e, mul_up(f1.mag(), *x.r));
+  e = add_up(e, rem_bound);
+  e = add_up(add_up(e, mul_up(add_up(mag, std::fabs(*z.c)), 2.0 * kU)), kTiny);
+  *z.r = e;
+  // Fallback: the range alone, once the error part alone is wider than the whole range (the
+  // linear part is then no use; otherwise it is kept, as it carries the dependencies).
+  if (whole.is_bounded() && whole.rad() < e) {
+    *z.c = whole.mid();
+    std::fill_n(z.l, n, 0.0);
+    *z.r = whole.rad();
+  }
+}
+
+}  // namespace
+
+void AffineTaylorEvaluator::polynomial(int state, int order, const Interval& h, Input& out) const {
+  const int n = n_;
+  out.l.resize(static_cast<std::size_t>(n));
+  std::vector<double>& tmp = poly_scratch_;
+  tmp.resize(static_cast<std::size_t>(n) + 2);  // no allocation after the first call
+  const AffineView top = coef(state, order);
+  out.c = *top.c;
+  std::copy_n(top.l, n, out.l.begin());
+  out.r = *top.r;
+  for (int k = order - 1; k >= 0; --k) {
+    // out = out * h + y^[k]
+    const AffineView acc{&out.c, out.l.data(), &out.r, n};
+    Form scaled{&tmp[0], &tmp[2], &tmp[1]};
+    scale(acc, radius_of(out.l.data(), out.r, n), h, scaled, n);
+    const AffineView sv{scaled.c, scaled.l, scaled.r, n};
+    add_forms(sv, coef(state, k), 1.0, Form{&out.c, out.l.data(), &out.r}, n);
+  }
+}
+
+Interval AffineView::range() const {
+  const double rad = radius_of(l, *r, n);
+  return Interval::unchecked(sub_down(*c, rad), add_up(*c, rad));
+}
+
+AffineTaylorEvaluator::AffineTaylorEvaluator(const ExprGraph& graph, int max_order, int max_symbols)
+    : graph_(graph), max_order_(max_order), max_symbols_(max_symbols) {
+  if (max_order < 0 || max_symbols < 0) throw std::invalid_argument("expected order, symbols >= 0");
+  state_node_.assign(graph.states(), -1);
+  const auto& nodes = graph.nodes();
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (nodes[i].op == ExprOp::kState) state_node_[nodes[i].index] = static_cast<int>(i);
+  }
+  const std::size_t slots = nodes.size() * static_cast<std::size_t>(max_order + 1);
+  c_.assign(slots, 0.0);
+  r_.assign(slots, 0.0);
+  rad_.assign(slots, 0.0);
+  l_.assign(slots * static_cast<std::size_t>(std::max(max_symbols, 1)), 0.0);
+  recip_c_.assign(nodes.size(), 0.0);
+  recip_r_.assign(nodes.size(), 0.0);
+  recip_l_.assign(nodes.size() * static_cast<std::size_t>(std::max(max_symbols, 1)), 0.0);
+}
+
+void AffineTaylorEvaluator::set_input(int node, const Input& in) {
+  const std::size_t at = slot(node, 0);
+  c_[at] = in.c;
+  r_[at] = in.r;
+  double* l = &l_[at * max_symbols_];
+  for (int s = 0; s < n_; ++s) l[s] = s < static_cast<int>(in.l.size()) ? in.l[s] : 0.0;
+  rad_[at] = radius_of(l, in.r, n_);
+}
+
+bool AffineTaylorEvaluator::run(const std::vector<Input>& y0, const std::vector<Input>& u,
+                                const std::vector<Input>& p, int symbols, int order) {
+  if (order > max_order_ || symbols > max_symbols_) {
+    throw std::invalid_argument("AffineTaylorEvaluator::run: order or symbols beyond capacity");
+  }
+  n_ = symbols;
+  ok_ = true;
+  const auto& nodes = graph_.nodes();
+  const int count = static_cast<int>(nodes.size());
+  // Every slot that is read is written first, except the zero coefficients of time-constant
+  // nodes at k > 0: clear those once per run.
+  for (int i = 0; i < count; ++i) {
+    const ExprNode& nd = nodes[i];
+    if (!nd.time_constant) continue;
+    for (int k = 1; k <= order; ++k) {
+      const std::size_t at = slot(i, k);
+      c_[at] = r_[at] = rad_[at] = 0.0;
+      std::fill_n(&l_[at * max_symbols_], n_, 0.0);
+    }
+  }
+  for (int i = 0; i < count; ++i) {
+    const ExprNode& nd = nodes[i];
+    switch (nd.op) {
+      case ExprOp::kConst: {
+        const std::size_t at = slot(i, 0);
+        c_[at] = nd.value.mid();
+        r_[at] = nd.value.rad();
+        std::fill_n(&l_[at * max_symbols_], n_, 0.0);
+        rad_[at] = r_[at];
+        break;
+      }
+      case ExprOp::kState:
+        set_input(i, y0.at(static_cast<std::size_t>(nd.index)));
+        break;
+      case ExprOp::kInput:
+        set_input(i, u.at(static_cast<std::size_t>(nd.index)));
+        break;
+      case ExprOp::kParam:
+        set_input(i, p.at(static_cast<std::size_t>(nd.index)));
+        break;
+      default:
+        break;
+    }
+  }
+  for (int k = 0; k <= order; ++k) {
+    if (k > 0) {
+      // States: y^[k] = f^[k-1] / k.
+      const Interval inv_k = Interval(1.0) / Interval(static_cast<double>(k));
+      for (int s = 0; s < graph_.states(); ++s) {
+        const int sn = state_node_[s];
+        const int fn = graph_.outputs()[s];
+        const AffineView f = view(fn, k - 1);
+        const std::size_t at = slot(sn, k);
+        Form z{&c_[at], &l_[at * max_symbols_], &r_[at]};
+        if (k == 1) {
+          *z.c = *f.c;
+          std::copy_n(f.l, n_, z.l);
+          *z.r = *f.r;
+        } else {
+          scale(f, rad_[slot(fn, k - 1)], inv_k, z, n_);
+        }
+        rad_[at] = radius_of(z.l, *z.r, n_);
+      }
+    }
+    if (k == order) break;
+    for (int i = 0; i < count; ++i) {
+      const ExprNode& nd = nodes[i];
+      if (nd.op == ExprOp::kConst || nd.op == ExprOp::kState || nd.op == ExprOp::kInput ||
+          nd.op == ExprOp::kParam) {
+        continue;
+      }
+      if (k > 0 && nd.time_constant) continue;
+      if ((nd.op == ExprOp::kSin || nd.op == ExprOp::kCos) && nd.b < i) continue;
+      node_order(i, k);
+      if (!ok_) return false;
+    }
+  }
+  return ok_;
+}
+
+void AffineTaylorEvaluator::node_order(int i, int k) {
+  const ExprNode& nd = graph_.nodes()[i];
+  const auto& nodes = graph_.nodes();
+  const int n = n_;
+  auto form = [&](int node, int order) {
+    const std::size_t at = slot(node, order);
+    return Form{&c_[at], &l_[at * max_symbols_], &r_[at]};
+  };
+  auto rad = [&](int node, int order) { return rad_[slot(node, order)]; };
+  auto finish = [&](int node, int order) {
+    const std::size_t at = slot(node, order);
+    if (!std::isfinite(c_[at]) || !std::isfinite(r_[at])) ok_ = false;
+    rad_[at] = radius_of(&l_[at * max_symbols_], r_[at], n);
+    if (!std::isfinite(rad_[at])) ok_ = false;
+  };
+  // sum_{j=j0}^{j1} w_j x_j y_{k-j} into z (w_j = j if weighted).
+  auto conv_into = [&](int xa, int yb, int j0, int j1, bool weighted, Form z) {
+    ProductSum acc;
+    acc.l = z.l;
+    acc.n = n;
+    std::fill_n(z.l, n, 0.0);
+    for (int j = j0; j <= j1; ++j) {
+      acc.add(view(xa, j), rad(xa, j), view(yb, k - j), rad(yb, k - j),
+              weighted ? static_cast<double>(j) : 1.0);
+    }
+    acc.finish(z);
+  };
+  auto product_into = [&](const AffineView& x, double xrad, const AffineView& y, double yrad,
+                          Form z) {
+    ProductSum acc;
+    acc.l = z.l;
+    acc.n = n;
+    // x, y may alias nothing in z (callers use scratch forms).
+    std::fill_n(z.l, n, 0.0);
+    acc.add(x, xrad, y, yrad, 1.0);
+    acc.finish(z);
+  };
+  Form z = form(i, k);
+  switch (nd.op) {
+    case ExprOp::kAdd:
+    case ExprOp::kSub:
+      add_forms(view(nd.a, k), view(nd.b, k), nd.op == ExprOp::kAdd ? 1.0 : -1.0, z, n);
+      break;
+    case ExprOp::kNeg: {
+      const AffineView x = view(nd.a, k);
+      *z.c = -*x.c;
+      for (int s = 0; s < n; ++s) z.l[s] = -x.l[s];
+      *z.r = *x.r;
+      break;
+    }
+    case ExprOp::kMul:
+      if (nodes[nd.a].time_constant) {
+        conv_into(nd.a, nd.b, 0, 0, false, z);
+      } else if (nodes[nd.b].time_constant) {
+        conv_into(nd.a, nd.b, k, k, false, z);
+      } else {
+        conv_into(nd.a, nd.b, 0, k, false, z);
+      }
+      break;
+    case ExprOp::kSqr:
+      conv_into(nd.a, nd.a, 0, k, false, z);
+      break;
+    case ExprOp::kDiv: {
+      Form rc{&recip_c_[i], &recip_l_[static_cast<std::size_t>(i) * max_symbols_], &recip_r_[i]};
+      if (k == 0) {
+        // 1 / b0 by linearisation at the centre: 1/x = 1/xc - X/xc^2 + X^2/xi^3.
+        const AffineView b = view(nd.b, 0);
+        const double brad = rad(nd.b, 0);
+        const Interval range = b.range();
+        if (range.contains_zero()) {
+          ok_ = false;
+          return;
+        }
+        const double m = std::min(std::fabs(range.lo()), std::fabs(range.hi()));
+        const Interval xc(*b.c);
+        const Interval f0 = Interval(1.0) / xc;
+        const Interval f1 = -sqr(f0);
+        const double rem = (sqr(Interval(brad)) / pow(Interval(m), 3)).hi();
+        linearised(b, f0, f1, rem, Interval(1.0) / range, rc, n);
+      }
+      const AffineView recip{rc.c, rc.l, rc.r, n};
+      const double recip_rad = radius_of(rc.l, *rc.r, n);
+      if (k == 0 || nodes[nd.b].time_constant) {
+        product_into(view(nd.a, k), rad(nd.a, k), recip, recip_rad, z);
+      } else {
+        // (a_k - sum_{j>=1} b_j c_{k-j}) / b_0, the numerator formed in scratch storage (the
+        // slot itself: it is overwritten by the product below, so copy it first).
+        std::vector<double>& scratch = scratch_;
+        scratch.assign(static_cast<std::size_t>(n) + 2, 0.0);
+        conv_into(nd.b, i, 1, k, false, z);
+        Form num{&scratch[0], &scratch[2], &scratch[1]};
+        add_forms(view(nd.a, k), AffineView{z.c, z.l, z.r, n}, -1.0, num, n);
+        const AffineView numv{num.c, num.l, num.r, n};
+        product_into(numv, radius_of(num.l, *num.r, n), recip, recip_rad, z);
+      }
+      break;
+    }
+    case ExprOp::kSin:
+    case ExprOp::kCos: {
+      const int si = nd.op == ExprOp::kSin ? i : nd.b;
+      const int ci = nd.op == ExprOp::kSin ? nd.b : i;
+      Form zs = form(si, k), zc = form(ci, k);
+      if (k == 0) {
+        const AffineView x = view(nd.a, 0);
+        const double xrad = rad(nd.a, 0);
+        const Interval range = x.range();
+        const Interval xc(*x.c);
+        const Interval s0 = sin(xc), c0 = cos(xc);
+        const Interval half_sq = sqr(Interval(xrad)) * 0.5;
+        const Interval sr = sin(range), cr = cos(range);
+        linearised(x, s0, c0, (half_sq * sr.mag()).hi(), sr, zs, n);
+        linearised(x, c0, -s0, (half_sq * cr.mag()).hi(), cr, zc, n);
+      } else {
+        // s_k = (1/k) sum j a_j c_{k-j},  c_k = -(1/k) sum j a_j s_{k-j}
+        std::vector<double>& scratch = scratch_;
+        scratch.assign(2 * (static_cast<std::size_t>(n) + 2), 0.0);
+        Form ts{&scratch[0], &scratch[2], &scratch[1]};
+        Form tc{&scratch[n + 2], &scratch[n + 4], &scratch[n + 3]};
+        conv_into(nd.a, ci, 1, k, true, ts);
+        conv_into(nd.a, si, 1, k, true, tc);
+        const Interval inv_k = Interval(1.0) / Interval(static_cast<double>(k));
+        const AffineView vs{ts.c, ts.l, ts.r, n}, vc{tc.c, tc.l, tc.r, n};
+        scale(vs, radius_of(ts.l, *ts.r, n), inv_k, zs, n);
+        scale(vc, radius_of(tc.l, *tc.r, n), -inv_k, zc, n);
+      }
+      finish(si, k);
+      finish(ci, k);
+      return;
+    }
+    default:
+      break;
+  }
+  finish(i, k);
+}
+
+}  // namespace vnmpc::internal
