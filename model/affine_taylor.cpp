@@ -30,8 +30,13 @@ struct Form {
 // Thm 3.1), and since every symbol is in [-1, 1], the errors of all coefficients add up to at
 // most gamma times the sum over all of them. The nonlinear part |xc| ry + |yc| rx + rad x rad y
 // is a sum of non-negative terms, rounded up by a relative factor at the end.
+//
+// The diagonal of X Y, sum_s x_s y_s e_s^2 with e_s^2 in [0, 1], lies in [D - A, D + A] / 2
+// (D = sum x_s y_s, A = sum |x_s y_s|), while rad x rad y counted A for it: its centre D / 2
+// moves to c and A / 2 (a lower bound of it) is taken off the radius at the end.
 struct ProductSum {
   double c = 0.0, ac = 0.0, al = 0.0, e = 0.0;
+  double reduction = 0.0;  // sum of lower bounds of A / 2
   double* l = nullptr;
   int n = 0;
   int terms = 0;
@@ -43,13 +48,26 @@ struct ProductSum {
     const double p = xc * yc;
     c += p;
     ac += std::fabs(p);
+    // The linear terms' magnitudes sum to at most |xc| rad y + |yc| |w| rad x (the radii include
+    // the linear parts), which bounds their rounding errors.
+    al += std::fabs(xc) * yrad + std::fabs(yc) * (aw * xrad);
+    double dsum = 0.0, dabs = 0.0;
     for (int s = 0; s < n; ++s) {
-      const double t1 = xc * y.l[s];
-      const double t2 = yc * (w * x.l[s]);
-      l[s] += t1 + t2;
-      al += std::fabs(t1) + std::fabs(t2);
+      const double wx = w * x.l[s];
+      const double yl = y.l[s];
+      l[s] += xc * yl + yc * wx;
+      const double d = wx * yl;
+      dsum += d;
+      dabs += std::fabs(d);
     }
-    e += std::fabs(xc) * *y.r + std::fabs(yc) * (aw * *x.r) + aw * xrad * yrad;
+    const double half = 0.5 * dsum;
+    c += half;
+    ac += std::fabs(half);
+    // dsum and dabs carry at most (n + 2) roundings of their terms (plus two in each term).
+    const double slack = (static_cast<double>(n) + 4.0) * kU;
+    e += std::fabs(xc) * *y.r + std::fabs(yc) * (aw * *x.r) + aw * xrad * yrad +
+         slack * (0.5 * dabs);
+    reduction += (0.5 * dabs) * (1.0 - slack);
     ++terms;
   }
 
@@ -59,7 +77,11 @@ struct ProductSum {
     const double t = static_cast<double>(terms);
     const double gamma = (2.0 * t + 4.0) * kU;
     const double err = mul_up(e, 1.0 + (3.0 * t + 8.0) * kU);
-    *z.r = add_up(add_up(err, mul_up(gamma, add_up(ac, al))), (4.0 * t + 4.0) * kTiny);
+    const double upper =
+        add_up(add_up(err, mul_up(gamma, add_up(ac, al))), (4.0 * t + 4.0) * kTiny);
+    // A lower bound of the exact reduction (its sum in round-to-nearest, shrunk).
+    const double cut = reduction * (1.0 - (t + 4.0) * kU);
+    *z.r = std::max(sub_up(upper, cut), 0.0);
   }
 };
 

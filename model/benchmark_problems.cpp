@@ -99,6 +99,7 @@ BenchmarkRun run_benchmark(const BenchmarkProblem& problem, const OdeModel& mode
           integrator.advance(state, problem.params, problem.inputs[j], stop, tube);
       run.summary.steps += s.steps;
       run.summary.rejected_steps += s.rejected_steps;
+      run.summary.mean_value_steps += s.mean_value_steps;
       run.summary.t_reached = s.t_reached;
       if (!s.ok()) {
         run.summary.status = s.status;
@@ -211,6 +212,7 @@ PartitionedRun run_partitioned(const BenchmarkProblem& problem, const OdeModel& 
     BenchmarkRun run = run_benchmark(piece, model, options);
     out.hull.summary.steps += run.summary.steps;
     out.hull.summary.rejected_steps += run.summary.rejected_steps;
+    out.hull.summary.mean_value_steps += run.summary.mean_value_steps;
     if (run.summary.ok()) {
       ++out.pieces;
       hull_into(out.hull.end, run.end);

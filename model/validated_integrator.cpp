@@ -163,6 +163,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::integrate(
     ValidatedIntegratorSummary s = advance(state, params, u, next, tube);
     total.steps += s.steps;
     total.rejected_steps += s.rejected_steps;
+    total.mean_value_steps += s.mean_value_steps;
     total.t_reached = s.t_reached;
     if (!s.ok()) {
       total.status = s.status;
@@ -310,19 +311,34 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     // Point-like sets keep the mean-value form (rounding dominates there, and the interval
     // Jacobian of a point is tight); wider sets use the affine flow.
     bool affine = options_.affine && !thin_now;
-    // Taylor coefficients of the centre trajectory; step size from their decay.
-    ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
-    double h = std::min({options_.max_step, remaining, 1.25 * h_prev});
-    for (int i = 0; i < n; ++i) {
-      const double c1 = mag_or_zero(ws_->center.coef(i, K));
-      const double c2 = mag_or_zero(ws_->center.coef(i, K - 1));
-      if (c1 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c1, 1.0 / K));
-      if (c2 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c2, 1.0 / (K - 1)));
+    // Step size from the decay of the centre trajectory's Taylor coefficients: from the point
+    // pass (mean-value form, which needs it anyway) or from the affine forms' centres.
+    double h = 0.0;
+    auto choose_step = [&](auto&& magnitude) {
+      h = std::min({options_.max_step, remaining, 1.25 * h_prev});
+      for (int i = 0; i < n; ++i) {
+        const double c1 = magnitude(i, K);
+        const double c2 = magnitude(i, K - 1);
+        if (c1 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c1, 1.0 / K));
+        if (c2 > 0.0) h = std::min(h, 0.7 * std::pow(tol[i] / c2, 1.0 / (K - 1)));
+      }
+      // The remainder over the a-priori enclosure is what limits h: predict it from the last
+      // step.
+      if (rem_coef_width > 0.0)
+        h = std::min(h, 0.9 * std::pow(rem_tol / rem_coef_width, 1.0 / (K + 1)));
+      h = std::max(h, std::min(options_.min_step, remaining));
+    };
+    bool have_centre = false;
+    auto centre_pass = [&] {
+      if (have_centre) return;
+      ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
+      have_centre = true;
+    };
+    auto centre_magnitude = [&](int i, int k) { return mag_or_zero(ws_->center.coef(i, k)); };
+    if (!affine) {
+      centre_pass();
+      choose_step(centre_magnitude);
     }
-    // The remainder over the a-priori enclosure is what limits h: predict it from the last step.
-    if (rem_coef_width > 0.0)
-      h = std::min(h, 0.9 * std::pow(rem_tol / rem_coef_width, 1.0 / (K + 1)));
-    h = std::max(h, std::min(options_.min_step, remaining));
     // Taylor coefficients over the whole set, with gradients (independent of h).
     const int KJ = std::min(options_.jacobian_order, K);
     // Coefficients over the set: the hull over sub-boxes of boxh (cut along the widest used
@@ -361,6 +377,16 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         }
         ay[i].c = centre.mid();
         ay[i].r = internal::add_up(err, centre.rad());
+        // Where the representation is much wider than the box (the box was the tighter of the
+        // last step's two enclosures), the component starts from its box: sound, and it keeps
+        // the affine forms' nonlinear errors from growing with a width that is not there.
+        double rad = ay[i].r;
+        for (double v : ay[i].l) rad += std::fabs(v);
+        if (rad > options_.affine_box_reset * boxh[i].rad()) {
+          std::fill(ay[i].l.begin(), ay[i].l.end(), 0.0);
+          ay[i].c = boxh[i].mid();
+          ay[i].r = boxh[i].rad();
+        }
       }
       auto constant = [&](AffineTaylorEvaluator::Input& in, const Interval& v) {
         in.l.assign(NA, 0.0);
@@ -432,7 +458,15 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         ch[x] = intersect_known && !both.is_empty() ? both : cm[x];
       }
     };
-    if (!affine) mean_value_coefficients(false);
+    if (affine) {
+      choose_step([&](int i, int k) { return std::fabs(*ws_->affine.coef(i, k).c); });
+    } else {
+      if (!have_centre) {  // the affine pass failed
+        centre_pass();
+        choose_step(centre_magnitude);
+      }
+      mean_value_coefficients(false);
+    }
     auto set_coef = [&](int i, int k) -> const Interval& { return ch[i * (K + 1) + k]; };
     auto set_grad = [&](int i, int k, int d) -> const Interval& {
       return gh[(static_cast<std::size_t>(i) * (KJ + 1) + k) * G + d];
@@ -576,6 +610,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       // uses the mean-value form (Jacobian over sub-boxes) instead.
       if (worst_fraction > options_.affine_max_error_share) {
         use_affine = false;
+        centre_pass();
         mean_value_coefficients(true);
         ++summary.mean_value_steps;
       }

@@ -41,7 +41,10 @@ struct ValidatedIntegratorOptions {
   bool affine = true;
   /// A step whose affine flow has a component with more than this share of nonlinear error
   /// (error radius / total radius) is redone in the mean-value form.
-  double affine_max_error_share = 0.1;
+  double affine_max_error_share = 1.0;
+  /// A state whose affine form is wider than this many times its box starts the step from the
+  /// box instead (losing its correlations, keeping its width).
+  double affine_box_reset = 1.5;
   /// Order of the Jacobian part of the mean-value form (<= order). The Taylor terms above it
   /// are enclosed directly over the set: they are tiny, and their gradients cost the most.
   int jacobian_order = 6;

@@ -174,8 +174,8 @@ TEST(ValidatedIntegrator, EverySampledTrajectoryLiesInTheTube) {
   EXPECT_GE(trajectories, 10000);
 }
 
-// The two flow representations on their own: affine forms on every wide step (never falling
-// back), and the mean-value form alone.
+// The flow representations on their own: affine forms never restarted from the box, the
+// mixed mode (mean-value form where the affine error share exceeds 0.2), the mean-value form.
 TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
   FurutaPendulum model;
   const auto boxes = paper_parameters().values;
@@ -184,7 +184,7 @@ TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
   const Interval z(0.0);
   const std::vector<Interval> rest{z, z, z, z};
   const std::vector<Case> cases = {
-      {"B3", rest, mid, {{Interval(0.0, 0.25)}}, 0.16, 0.16, 600},
+      {"B3", rest, mid, {{Interval(0.0, 0.25)}}, 0.16, 0.16, 400},
       {"B3i", rest, mid, std::vector<std::vector<Interval>>(10, {Interval(0.0, 0.25)}), 0.016, 0.16,
        600},
       {"B4-2%",
@@ -195,14 +195,16 @@ TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
        0.16,
        600},
   };
-  ValidatedIntegratorOptions affine_only;
-  affine_only.affine_max_error_share = std::numeric_limits<double>::infinity();
+  ValidatedIntegratorOptions affine_only;  // never restarted from the box
+  affine_only.affine_box_reset = std::numeric_limits<double>::infinity();
+  ValidatedIntegratorOptions mixed;  // falls back to the mean-value form on wide steps
+  mixed.affine_max_error_share = 0.2;
   ValidatedIntegratorOptions mean_value_only;
   mean_value_only.affine = false;
   long trajectories = 0;
   for (const auto& c : cases) {
-    check_case(model, c, affine_only, trajectories);
-    check_case(model, c, mean_value_only, trajectories);
+    for (const auto* o : {&affine_only, &mixed, &mean_value_only})
+      check_case(model, c, *o, trajectories);
   }
   EXPECT_GE(trajectories, 3600);
 }
