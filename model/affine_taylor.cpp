@@ -51,20 +51,33 @@ struct ProductSum {
     // The linear terms' magnitudes sum to at most |xc| rad y + |yc| |w| rad x (the radii include
     // the linear parts), which bounds their rounding errors.
     al += std::fabs(xc) * yrad + std::fabs(yc) * (aw * xrad);
-    double dsum = 0.0, dabs = 0.0;
-    for (int s = 0; s < n; ++s) {
-      const double wx = w * x.l[s];
-      const double yl = y.l[s];
-      l[s] += xc * yl + yc * wx;
-      const double d = wx * yl;
-      dsum += d;
-      dabs += std::fabs(d);
+    // Linear part (vectorises), then the diagonal sums with four partial sums each (any
+    // summation order keeps the (n + 2)-rounding bound).
+    const double ycw = yc * w;
+    const double* xl = x.l;
+    const double* yl = y.l;
+    for (int s = 0; s < n; ++s) l[s] += xc * yl[s] + ycw * xl[s];
+    double ds[4] = {0.0, 0.0, 0.0, 0.0}, da[4] = {0.0, 0.0, 0.0, 0.0};
+    int s = 0;
+    for (; s + 4 <= n; s += 4) {
+      for (int q = 0; q < 4; ++q) {
+        const double d = xl[s + q] * yl[s + q];
+        ds[q] += d;
+        da[q] += std::fabs(d);
+      }
     }
+    for (; s < n; ++s) {
+      const double d = xl[s] * yl[s];
+      ds[0] += d;
+      da[0] += std::fabs(d);
+    }
+    const double dsum = w * ((ds[0] + ds[1]) + (ds[2] + ds[3]));
+    const double dabs = aw * ((da[0] + da[1]) + (da[2] + da[3]));
     const double half = 0.5 * dsum;
     c += half;
     ac += std::fabs(half);
-    // dsum and dabs carry at most (n + 2) roundings of their terms (plus two in each term).
-    const double slack = (static_cast<double>(n) + 4.0) * kU;
+    // dsum and dabs carry at most n + 3 roundings (the products, the sums, the weight).
+    const double slack = (static_cast<double>(n) + 5.0) * kU;
     e += std::fabs(xc) * *y.r + std::fabs(yc) * (aw * *x.r) + aw * xrad * yrad +
          slack * (0.5 * dabs);
     reduction += (0.5 * dabs) * (1.0 - slack);

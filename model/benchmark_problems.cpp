@@ -78,6 +78,15 @@ BenchmarkRun run_benchmark(const BenchmarkProblem& problem, const OdeModel& mode
                            const ValidatedIntegratorOptions& options, bool keep_tube) {
   const auto start = std::chrono::steady_clock::now();
   ValidatedIntegrator integrator(model, options);
+  BenchmarkRun run = run_benchmark(problem, integrator, keep_tube);
+  run.summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return run;
+}
+
+BenchmarkRun run_benchmark(const BenchmarkProblem& problem, ValidatedIntegrator& integrator,
+                           bool keep_tube) {
+  const auto start = std::chrono::steady_clock::now();
   BenchmarkRun run;
   SetState state = integrator.initial(problem.y0, problem.params);
   Tube* tube = keep_tube ? &run.tube : nullptr;
@@ -176,6 +185,7 @@ PartitionedRun run_partitioned(const BenchmarkProblem& problem, const OdeModel& 
                                const ValidatedIntegratorOptions& options,
                                const PartitionOptions& partition) {
   const auto start = std::chrono::steady_clock::now();
+  ValidatedIntegrator integrator(model, options);  // one workspace for all pieces
   PartitionedRun out;
   std::vector<BenchmarkProblem> todo;
   // Initial uniform cut of the widest dimension.
@@ -209,7 +219,7 @@ PartitionedRun run_partitioned(const BenchmarkProblem& problem, const OdeModel& 
     BenchmarkProblem piece = std::move(todo.back());
     todo.pop_back();
     ++attempts;
-    BenchmarkRun run = run_benchmark(piece, model, options);
+    BenchmarkRun run = run_benchmark(piece, integrator);
     out.hull.summary.steps += run.summary.steps;
     out.hull.summary.rejected_steps += run.summary.rejected_steps;
     out.hull.summary.mean_value_steps += run.summary.mean_value_steps;

@@ -38,6 +38,11 @@ struct BenchmarkRun {
 BenchmarkRun run_benchmark(const BenchmarkProblem& problem, const OdeModel& model,
                            const ValidatedIntegratorOptions& options, bool keep_tube = false);
 
+/// The same with an integrator built beforehand (its workspace is allocated once, as in the
+/// NMPC loop): summary.seconds then times the solve alone.
+BenchmarkRun run_benchmark(const BenchmarkProblem& problem, ValidatedIntegrator& integrator,
+                           bool keep_tube = false);
+
 struct PartitionOptions {
   /// At most this many pieces are integrated in all (failed ones included).
   int max_pieces = 4096;

@@ -1,11 +1,13 @@
 #pragma once
 // Validated integration of an uncertain ODE model: tubes that enclose every solution.
 //
-// Method: Taylor series of order K by automatic differentiation on the model's expression graph
-// (internal/taylor_evaluator.h); a first-order Picard a-priori enclosure with per-component
-// inflation; the mean-value (C^1 Lohner) form for the tight enclosure, with the wrapping effect
-// controlled by a QR-rotated error box and the parameters and inputs kept as symbols of their
-// own: the set at time t is
+// Method: Taylor series of order K by automatic differentiation on the model's expression graph;
+// a high-order a-priori enclosure with per-component inflation; the flow over the set either in
+// affine arithmetic (the Taylor coefficients as affine forms in the symbols below,
+// internal/affine_taylor.h: the default on wide sets) or in the mean-value (C^1 Lohner) form with
+// an interval Jacobian over sub-boxes (point-like sets, and steps where a denominator's affine
+// range may contain zero); the wrapping effect is controlled by a QR-rotated error box and the
+// parameters and inputs are kept as symbols of their own: the set at time t is
 //
 //     { yhat + A d + B r  :  d in D, r in R }  intersected with a box,
 //
@@ -40,7 +42,9 @@ struct ValidatedIntegratorOptions {
   /// mean-value form with an interval Jacobian over the set.
   bool affine = true;
   /// A step whose affine flow has a component with more than this share of nonlinear error
-  /// (error radius / total radius) is redone in the mean-value form.
+  /// (error radius / total radius) is redone in the mean-value form; 1 = never (measured best
+  /// on the benchmarks; 0.2 trades B3i's widths for B3's y1 and y3). A step whose affine pass
+  /// finds a denominator that may vanish always falls back.
   double affine_max_error_share = 1.0;
   /// A state whose affine form is wider than this many times its box starts the step from the
   /// box instead (losing its correlations, keeping its width).

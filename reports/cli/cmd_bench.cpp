@@ -66,6 +66,12 @@ int run_bench(const BenchOptions& o) {
     std::vector<double> times;
     BenchmarkRun run;
     double total = 0.0;
+    // The integrator (its workspace) is built once per problem, as the NMPC does; the times are
+    // of the solves. The construction is reported on its own.
+    const auto setup_start = std::chrono::steady_clock::now();
+    ValidatedIntegrator integrator(model, o.integrator);
+    const double setup_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
     do {
       if (problem.name == "B3/8") {
         PartitionOptions po;
@@ -76,7 +82,7 @@ int run_bench(const BenchOptions& o) {
         split.jacobian_pieces = 1;
         run = run_partitioned(problem, model, split, po).hull;
       } else {
-        run = run_benchmark(problem, model, o.integrator);
+        run = run_benchmark(problem, integrator);
       }
       times.push_back(run.summary.seconds);
       total += run.summary.seconds;
@@ -90,6 +96,7 @@ int run_bench(const BenchOptions& o) {
       nlohmann::json j;
       j["problem"] = problem.name;
       j["seconds"] = median;
+      j["setup_seconds"] = setup_seconds;
       j["runs"] = times.size();
       j["completed"] = completed;
       j["t_reached"] = run.summary.t_reached;
