@@ -14,6 +14,12 @@ namespace {
 constexpr double kU = 0x1p-52;  // twice the unit roundoff: a factor two of margin throughout
 constexpr double kTiny = std::numeric_limits<double>::denorm_min();
 
+// Branch-free upper bounds of a + b, a * b, a - b for finite operands (the error terms only
+// need bounds, not the tightest double): one rounding of at most u |x|, then succ_bound.
+inline double up_add(double a, double b) { return succ_bound(a + b); }
+inline double up_mul(double a, double b) { return succ_bound(a * b); }
+inline double up_sub(double a, double b) { return succ_bound(a - b); }
+
 // A mutable affine form in the evaluator's storage.
 struct Form {
   double* c;
@@ -89,19 +95,19 @@ struct ProductSum {
     *z.c = c;
     const double t = static_cast<double>(terms);
     const double gamma = (2.0 * t + 4.0) * kU;
-    const double err = mul_up(e, 1.0 + (3.0 * t + 8.0) * kU);
+    const double err = up_mul(e, 1.0 + (3.0 * t + 8.0) * kU);
     const double upper =
-        add_up(add_up(err, mul_up(gamma, add_up(ac, al))), (4.0 * t + 4.0) * kTiny);
+        up_add(up_add(err, up_mul(gamma, up_add(ac, al))), (4.0 * t + 4.0) * kTiny);
     // A lower bound of the exact reduction (its sum in round-to-nearest, shrunk).
     const double cut = reduction * (1.0 - (t + 4.0) * kU);
-    *z.r = std::max(sub_up(upper, cut), 0.0);
+    *z.r = std::max(up_sub(upper, cut), 0.0);
   }
 };
 
 double radius_of(const double* l, double r, int n) {
   double s = r;
   for (int j = 0; j < n; ++j) s += std::fabs(l[j]);
-  return mul_up(s, 1.0 + (n + 4) * kU) + kTiny;
+  return up_mul(s, 1.0 + (n + 4) * kU) + kTiny;
 }
 
 // z = x * w for an interval w: xc wm + X wm + (x - ... ) with |w - wm| <= wr.
@@ -113,9 +119,9 @@ void scale(const AffineView& x, double xrad, const Interval& w, Form z, int n) {
     z.l[s] = x.l[s] * wm;
     mag += std::fabs(z.l[s]);
   }
-  double e = mul_up(*x.r, std::fabs(wm));
-  e = add_up(e, mul_up(add_up(std::fabs(*x.c), xrad), wr));
-  *z.r = add_up(add_up(e, mul_up(mag, 2.0 * kU)), kTiny);
+  double e = up_mul(*x.r, std::fabs(wm));
+  e = up_add(e, up_mul(up_add(std::fabs(*x.c), xrad), wr));
+  *z.r = up_add(up_add(e, up_mul(mag, 2.0 * kU)), kTiny);
 }
 
 // z = x + sign * y.
@@ -126,7 +132,7 @@ void add_forms(const AffineView& x, const AffineView& y, double sign, Form z, in
     z.l[s] = x.l[s] + sign * y.l[s];
     mag += std::fabs(z.l[s]);
   }
-  *z.r = add_up(add_up(add_up(*x.r, *y.r), mul_up(mag, 2.0 * kU)), kTiny);
+  *z.r = up_add(up_add(up_add(*x.r, *y.r), up_mul(mag, 2.0 * kU)), kTiny);
 }
 
 // z = f(x) by the linearisation f(xc) + f'(xc) X + remainder, where f(xc) and f'(xc) are given
@@ -143,10 +149,10 @@ void linearised(const AffineView& x, const Interval& f0, const Interval& f1, dou
   }
   *z.c = f0.mid();
   double e = f0.rad();
-  e = add_up(e, mul_up(f1.rad(), mul_up(lin_abs, 1.0 + (n + 4) * kU)));
-  e = add_up(e, mul_up(f1.mag(), *x.r));
-  e = add_up(e, rem_bound);
-  e = add_up(add_up(e, mul_up(add_up(mag, std::fabs(*z.c)), 2.0 * kU)), kTiny);
+  e = up_add(e, up_mul(f1.rad(), up_mul(lin_abs, 1.0 + (n + 4) * kU)));
+  e = up_add(e, up_mul(f1.mag(), *x.r));
+  e = up_add(e, rem_bound);
+  e = up_add(up_add(e, up_mul(up_add(mag, std::fabs(*z.c)), 2.0 * kU)), kTiny);
   *z.r = e;
   // Fallback: the range alone, once the error part alone is wider than the whole range (the
   // linear part is then no use; otherwise it is kept, as it carries the dependencies).
@@ -349,9 +355,21 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
         conv_into(nd.a, nd.b, 0, k, false, z);
       }
       break;
-    case ExprOp::kSqr:
-      conv_into(nd.a, nd.a, 0, k, false, z);
+    case ExprOp::kSqr: {
+      // sum_j a_j a_{k-j} = 2 sum_{j < k/2} a_j a_{k-j} (+ a_{k/2}^2): half the products.
+      ProductSum acc;
+      acc.l = z.l;
+      acc.n = n;
+      std::fill_n(z.l, n, 0.0);
+      for (int j = 0; 2 * j < k; ++j) {
+        acc.add(view(nd.a, j), rad(nd.a, j), view(nd.a, k - j), rad(nd.a, k - j), 2.0);
+      }
+      if (k % 2 == 0) {
+        acc.add(view(nd.a, k / 2), rad(nd.a, k / 2), view(nd.a, k / 2), rad(nd.a, k / 2), 1.0);
+      }
+      acc.finish(z);
       break;
+    }
     case ExprOp::kDiv: {
       Form rc{&recip_c_[i], &recip_l_[static_cast<std::size_t>(i) * max_symbols_], &recip_r_[i]};
       if (k == 0) {
