@@ -49,8 +49,9 @@ struct DotAccumulator {
     const double factor = static_cast<double>(terms + 4) * 0x1p-52;
     const double tiny =
         static_cast<double>(2 * terms + 2) * std::numeric_limits<double>::denorm_min();
-    return Interval::unchecked(sub_down(slo, factor * alo + tiny),
-                               add_up(shi, factor * ahi + tiny));
+    // One rounding each, then a step of at least one ulp outwards (branch-free).
+    return Interval::unchecked(pred_bound(slo - (factor * alo + tiny)),
+                               succ_bound(shi + (factor * ahi + tiny)));
   }
 };
 
