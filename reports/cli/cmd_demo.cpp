@@ -63,30 +63,33 @@ StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::pat
   std::ostringstream md;
   std::vector<std::vector<std::string>> rows;
   for (const auto& p : benchmark_problems()) {
-    if (p.name != "B1p" && p.name != "B3") continue;
-    BenchmarkRun run;
-    std::string label = p.name;
-    if (p.name == "B3") {
-      PartitionOptions po;
-      po.initial_pieces = 8;
-      po.max_pieces = 8;
-      ValidatedIntegratorOptions split;
-      split.jacobian_pieces = 1;  // the partition already cuts the input
-      run = run_partitioned(p, model, split, po).hull;
-      label = "B3 (input cut into 8 pieces)";
-    } else {
-      run = run_benchmark(p, model, {}, true);
-      out.add(dir / "tube_b1p.csv", reports::tube_csv(model, run.tube));
+    if (p.name != "B1p" && p.name != "B3" && p.name != "B3i") continue;
+    for (const bool split_input : {false, true}) {
+      if (split_input && p.name != "B3") continue;
+      BenchmarkRun run;
+      std::string label = p.name;
+      if (split_input) {
+        PartitionOptions po;
+        po.initial_pieces = 8;
+        po.max_pieces = 8;
+        ValidatedIntegratorOptions split;
+        split.jacobian_pieces = 1;  // the partition already cuts the input
+        run = run_partitioned(p, model, split, po).hull;
+        label = "B3 (input cut into 8 pieces)";
+      } else {
+        run = run_benchmark(p, model, {}, true);
+        if (p.name == "B1p") out.add(dir / "tube_b1p.csv", reports::tube_csv(model, run.tube));
+      }
+      std::string widths;
+      for (std::size_t i = 0; i < run.end.size(); ++i)
+        widths += (i ? ", " : "") + reports::fmt(run.end[i].width(), 3);
+      rows.push_back({label, p.description,
+                      run.summary.ok() ? "proved" : "not proved: " + run.summary.message,
+                      reports::fmt(run.summary.seconds * 1e3, 3), widths});
     }
-    std::string widths;
-    for (std::size_t i = 0; i < run.end.size(); ++i)
-      widths += (i ? ", " : "") + reports::fmt(run.end[i].width(), 3);
-    rows.push_back({label, p.description,
-                    run.summary.ok() ? "proved" : "not proved: " + run.summary.message,
-                    reports::fmt(run.summary.seconds * 1e3, 3), widths});
   }
   {
-    // The plain B3 tube (one piece) until it gives up, with trajectories sampled in the input box.
+    // The plain B3 tube (one piece), with trajectories sampled in the input box.
     for (const auto& p : benchmark_problems()) {
       if (p.name != "B3") continue;
       const BenchmarkRun run = run_benchmark(p, model, {}, true);
