@@ -14,11 +14,10 @@ namespace {
 constexpr double kU = 0x1p-52;  // twice the unit roundoff: a factor two of margin throughout
 constexpr double kTiny = std::numeric_limits<double>::denorm_min();
 
-// Branch-free upper bounds of a + b, a * b, a - b for finite operands (the error terms only
-// need bounds, not the tightest double): one rounding of at most u |x|, then succ_bound.
-inline double up_add(double a, double b) { return succ_bound(a + b); }
-inline double up_mul(double a, double b) { return succ_bound(a * b); }
-inline double up_sub(double a, double b) { return succ_bound(a - b); }
+// An upper bound of a non-negative quantity computed in round-to-nearest with at most `ops`
+// roundings, each of relative error <= u: (1 + u)^ops <= 1 + (ops + 1) u, and the factor's
+// own rounding and a factor two of margin are covered by (ops + 2) 2u; kTiny covers underflow.
+inline double inflate(double x, double ops) { return x * (1.0 + (ops + 2.0) * kU) + 4.0 * kTiny; }
 
 // A mutable affine form in the evaluator's storage.
 struct Form {
@@ -48,20 +47,22 @@ struct ProductSum {
   int terms = 0;
 
   void add(const AffineView& x, double xrad, const AffineView& y, double yrad, double w) {
-    const double xc = w * *x.c;
-    const double yc = *y.c;
+    add_raw(*x.c, x.l, *x.r, xrad, *y.c, y.l, *y.r, yrad, w);
+  }
+
+  // The same on the raw parts (centre, coefficients, error radius, radius) of x and y.
+  void add_raw(double x_c, const double* xl, double x_r, double xrad, double y_c, const double* yl,
+               double y_r, double yrad, double w) {
+    const double xc = w * x_c;
+    const double yc = y_c;
     const double aw = std::fabs(w);
     const double p = xc * yc;
-    c += p;
-    ac += std::fabs(p);
     // The linear terms' magnitudes sum to at most |xc| rad y + |yc| |w| rad x (the radii include
     // the linear parts), which bounds their rounding errors.
     al += std::fabs(xc) * yrad + std::fabs(yc) * (aw * xrad);
     // Linear part (vectorises), then the diagonal sums with four partial sums each (any
     // summation order keeps the (n + 2)-rounding bound).
     const double ycw = yc * w;
-    const double* xl = x.l;
-    const double* yl = y.l;
     for (int s = 0; s < n; ++s) l[s] += xc * yl[s] + ycw * xl[s];
     double ds[4] = {0.0, 0.0, 0.0, 0.0}, da[4] = {0.0, 0.0, 0.0, 0.0};
     int s = 0;
@@ -80,12 +81,11 @@ struct ProductSum {
     const double dsum = w * ((ds[0] + ds[1]) + (ds[2] + ds[3]));
     const double dabs = aw * ((da[0] + da[1]) + (da[2] + da[3]));
     const double half = 0.5 * dsum;
-    c += half;
-    ac += std::fabs(half);
+    c += p + half;  // one dependent addition per term (the bound counts two per term)
+    ac += std::fabs(p) + std::fabs(half);
     // dsum and dabs carry at most n + 3 roundings (the products, the sums, the weight).
     const double slack = (static_cast<double>(n) + 5.0) * kU;
-    e += std::fabs(xc) * *y.r + std::fabs(yc) * (aw * *x.r) + aw * xrad * yrad +
-         slack * (0.5 * dabs);
+    e += std::fabs(xc) * y_r + std::fabs(yc) * (aw * x_r) + aw * xrad * yrad + slack * (0.5 * dabs);
     reduction += (0.5 * dabs) * (1.0 - slack);
     ++terms;
   }
@@ -95,19 +95,19 @@ struct ProductSum {
     *z.c = c;
     const double t = static_cast<double>(terms);
     const double gamma = (2.0 * t + 4.0) * kU;
-    const double err = up_mul(e, 1.0 + (3.0 * t + 8.0) * kU);
-    const double upper =
-        up_add(up_add(err, up_mul(gamma, up_add(ac, al))), (4.0 * t + 4.0) * kTiny);
+    // e: terms of at most 6 roundings each, summed over T terms; then 4 more operations here.
+    const double upper = inflate(e * (1.0 + (3.0 * t + 8.0) * kU) + gamma * (ac + al), 6.0) +
+                         (4.0 * t + 4.0) * kTiny;
     // A lower bound of the exact reduction (its sum in round-to-nearest, shrunk).
     const double cut = reduction * (1.0 - (t + 4.0) * kU);
-    *z.r = std::max(up_sub(upper, cut), 0.0);
+    *z.r = std::max(succ_bound(upper - cut), 0.0);
   }
 };
 
 double radius_of(const double* l, double r, int n) {
   double s = r;
   for (int j = 0; j < n; ++j) s += std::fabs(l[j]);
-  return up_mul(s, 1.0 + (n + 4) * kU) + kTiny;
+  return inflate(s, n + 1.0);
 }
 
 // z = x * w for an interval w: xc wm + X wm + (x - ... ) with |w - wm| <= wr.
@@ -119,9 +119,8 @@ void scale(const AffineView& x, double xrad, const Interval& w, Form z, int n) {
     z.l[s] = x.l[s] * wm;
     mag += std::fabs(z.l[s]);
   }
-  double e = up_mul(*x.r, std::fabs(wm));
-  e = up_add(e, up_mul(up_add(std::fabs(*x.c), xrad), wr));
-  *z.r = up_add(up_add(e, up_mul(mag, 2.0 * kU)), kTiny);
+  *z.r = inflate(*x.r * std::fabs(wm) + (std::fabs(*x.c) + xrad) * wr + mag * (2.0 * kU),
+                 static_cast<double>(n) + 8.0);
 }
 
 // z = x + sign * y.
@@ -132,7 +131,7 @@ void add_forms(const AffineView& x, const AffineView& y, double sign, Form z, in
     z.l[s] = x.l[s] + sign * y.l[s];
     mag += std::fabs(z.l[s]);
   }
-  *z.r = up_add(up_add(up_add(*x.r, *y.r), up_mul(mag, 2.0 * kU)), kTiny);
+  *z.r = inflate(*x.r + *y.r + mag * (2.0 * kU), static_cast<double>(n) + 6.0);
 }
 
 // z = f(x) by the linearisation f(xc) + f'(xc) X + remainder, where f(xc) and f'(xc) are given
@@ -149,10 +148,9 @@ void linearised(const AffineView& x, const Interval& f0, const Interval& f1, dou
   }
   *z.c = f0.mid();
   double e = f0.rad();
-  e = up_add(e, up_mul(f1.rad(), up_mul(lin_abs, 1.0 + (n + 4) * kU)));
-  e = up_add(e, up_mul(f1.mag(), *x.r));
-  e = up_add(e, rem_bound);
-  e = up_add(up_add(e, up_mul(up_add(mag, std::fabs(*z.c)), 2.0 * kU)), kTiny);
+  e = inflate(
+      e + f1.rad() * lin_abs + f1.mag() * *x.r + rem_bound + (mag + std::fabs(*z.c)) * (2.0 * kU),
+      2.0 * n + 12.0);
   *z.r = e;
   // Fallback: the range alone, once the error part alone is wider than the whole range (the
   // linear part is then no use; otherwise it is kept, as it carries the dependencies).
@@ -317,9 +315,14 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
     acc.l = z.l;
     acc.n = n;
     std::fill_n(z.l, n, 0.0);
+    const std::size_t xs = slot(xa, 0), ys = slot(yb, 0);
+    const double *xc = &c_[xs], *xr = &r_[xs], *xd = &rad_[xs], *xl = &l_[xs * max_symbols_];
+    const double *yc = &c_[ys], *yr = &r_[ys], *yd = &rad_[ys], *yl = &l_[ys * max_symbols_];
+    const std::size_t stride = static_cast<std::size_t>(max_symbols_);
     for (int j = j0; j <= j1; ++j) {
-      acc.add(view(xa, j), rad(xa, j), view(yb, k - j), rad(yb, k - j),
-              weighted ? static_cast<double>(j) : 1.0);
+      const int q = k - j;
+      acc.add_raw(xc[j], xl + j * stride, xr[j], xd[j], yc[q], yl + q * stride, yr[q], yd[q],
+                  weighted ? static_cast<double>(j) : 1.0);
     }
     acc.finish(z);
   };
