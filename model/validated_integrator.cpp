@@ -85,6 +85,13 @@ struct ValidatedIntegrator::Workspace {
 
 namespace {
 
+// 1e-09, 0.016: a step or time for messages.
+std::string short_number(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
 double mag_or_zero(const Interval& x) { return x.is_empty() ? 0.0 : x.mag(); }
 
 Interval symmetric(double r) { return Interval::unchecked(-r, r); }
@@ -560,7 +567,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     if (!accepted) {
       return finish(IntegrationStatus::kStepSizeUnderflow,
                     "no a-priori enclosure could be validated with a step of " +
-                        std::to_string(options_.min_step) + " s");
+                        short_number(options_.min_step) + " s");
     }
     h_prev = h;
 
