@@ -20,6 +20,8 @@ std::string ValidatedIntegratorOptions::validate() const {
   if (thin_order < 2 || thin_order > 40)
     return "expected thin_order in 2..40, got " + std::to_string(thin_order);
   if (apriori_order < 1) return "expected apriori_order >= 1";
+  if (!(affine_max_error_share > 0.0)) return "expected affine_max_error_share > 0";
+  if (!(affine_box_reset >= 1.0)) return "expected affine_box_reset >= 1";
   if (jacobian_order < 1) return "expected jacobian_order >= 1";
   if (jacobian_pieces < 1 || jacobian_pieces > 64) return "expected jacobian_pieces in 1..64";
   if (!(abs_tol > 0.0)) return "expected abs_tol > 0";

@@ -24,6 +24,7 @@ struct BenchOptions {
   double min_seconds = 1.0;
   int max_runs = 21;
   ValidatedIntegratorOptions integrator;
+  std::string flow = "affine";
 };
 
 // Peers' figures from shared/BENCHMARKS.md (seconds; widths of y1..y4 or y3; lower bounds).
@@ -45,7 +46,8 @@ std::map<std::string, Peer> peers() {
   };
 }
 
-int run_bench(const BenchOptions& o) {
+int run_bench(BenchOptions o) {
+  o.integrator.affine = o.flow == "affine";
   FurutaPendulum model;
   const auto peer = peers();
   std::vector<std::vector<std::string>> rows;
@@ -157,6 +159,11 @@ Subcommand add_bench(CLI::App& root) {
                   "Repeat each problem until this much time, for the median")
       ->capture_default_str();
   app->add_option("--order", o->integrator.order, "Taylor order (wide sets)")
+      ->capture_default_str();
+  app->add_option("--flow", o->flow,
+                  "Flow over wide sets: affine (affine forms in the symbols) or mean-value "
+                  "(interval Jacobian over sub-boxes)")
+      ->check(CLI::IsMember({"affine", "mean-value"}))
       ->capture_default_str();
   app->add_option("--thin-order", o->integrator.thin_order,
                   "Taylor order for point-like steps (set, parameters and input all thinner than "

@@ -21,3 +21,7 @@ grep -q "validation failed" "$tmp/err" && passed=$((passed + 1)) || { failed=$((
 expect 2 "bench unknown problem" -- "$vnmpc" bench --only B9
 expect 0 "bench json" -- "$vnmpc" -q bench --json --only B3 --min-seconds 0
 grep -q '"problem":"B3"' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: bench --json line"; }
+# Both flow forms give a sound tube of the same problem; an unknown one is a usage error.
+expect 0 "simulate mean-value flow" -- "$vnmpc" -q simulate --params paper --y0 0,0,-1.7453:-1.7443,0 --tau 0 --t-end 0.05 --flow mean-value --out "$tmp/tube_mv.csv"
+expect 2 "simulate bad flow" -- "$vnmpc" simulate --y0 0,0,0,0 --tau 0 --t-end 1 --flow taylor --out "$tmp/bad.csv"
+expect_one_line "simulate bad flow"
