@@ -104,6 +104,70 @@ struct ProductSum {
   }
 };
 
+// The convolution sum_{j=j0}^{j1} w_j x_j y_{k-j} of two coefficient sequences (centres xc,
+// coefficient rows xl with the given stride, error radii xr, radii xd), into z: the same sum and
+// bounds as ProductSum, evaluated symbol by symbol so that each linear coefficient and each
+// diagonal sum stays in a register across the terms. The diagonal totals D, A are now sums of
+// T n products, so their rounding slack is (T n + 5) 2u.
+enum class Weights { kOne, kIndex, kSquare };  // w_j = 1; w_j = j; 2 (1 where j = k - j)
+
+void convolve(const double* xc, const double* xl, const double* xr, const double* xd,
+              const double* yc, const double* yl, const double* yr, const double* yd,
+              std::size_t stride, int j0, int j1, int k, Weights weights, int n, Form z) {
+  auto weight = [&](int j) {
+    switch (weights) {
+      case Weights::kOne:
+        return 1.0;
+      case Weights::kIndex:
+        return static_cast<double>(j);
+      case Weights::kSquare:
+        return 2 * j == k ? 1.0 : 2.0;
+    }
+    return 1.0;
+  };
+  double c = 0.0, ac = 0.0, al = 0.0, e = 0.0;
+  for (int j = j0; j <= j1; ++j) {
+    const int q = k - j;
+    const double w = weight(j);
+    const double xcw = w * xc[j];
+    const double p = xcw * yc[q];
+    c += p;
+    ac += std::fabs(p);
+    al += std::fabs(xcw) * yd[q] + std::fabs(yc[q]) * (w * xd[j]);
+    e += std::fabs(xcw) * yr[q] + std::fabs(yc[q]) * (w * xr[j]) + w * xd[j] * yd[q];
+  }
+  double dsum = 0.0, dabs = 0.0;
+  for (int s = 0; s < n; ++s) {
+    double ls = 0.0, ds = 0.0, da = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const int q = k - j;
+      const double w = weight(j);
+      const double xs = xl[static_cast<std::size_t>(j) * stride + s];
+      const double ys = yl[static_cast<std::size_t>(q) * stride + s];
+      ls += (w * xc[j]) * ys + (yc[q] * w) * xs;
+      const double d = (w * xs) * ys;
+      ds += d;
+      da += std::fabs(d);
+    }
+    z.l[s] = ls;
+    dsum += ds;
+    dabs += da;
+  }
+  const double half = 0.5 * dsum;
+  c += half;
+  ac += std::fabs(half);
+  const double t = static_cast<double>(j1 - j0 + 1);
+  const double slack = (t * n + 5.0) * kU;
+  e += slack * (0.5 * dabs);
+  const double reduction = (0.5 * dabs) * (1.0 - slack);
+  *z.c = c;
+  const double gamma = (2.0 * t + 4.0) * kU;
+  const double upper =
+      inflate(e * (1.0 + (3.0 * t + 8.0) * kU) + gamma * (ac + al), 6.0) + (4.0 * t + 4.0) * kTiny;
+  const double cut = reduction * (1.0 - 4.0 * kU);
+  *z.r = std::max(succ_bound(upper - cut), 0.0);
+}
+
 double radius_of(const double* l, double r, int n) {
   double s = r;
   for (int j = 0; j < n; ++j) s += std::fabs(l[j]);
@@ -309,22 +373,11 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
     rad_[at] = radius_of(&l_[at * max_symbols_], r_[at], n);
     if (!std::isfinite(rad_[at])) ok_ = false;
   };
-  // sum_{j=j0}^{j1} w_j x_j y_{k-j} into z (w_j = j if weighted).
-  auto conv_into = [&](int xa, int yb, int j0, int j1, bool weighted, Form z) {
-    ProductSum acc;
-    acc.l = z.l;
-    acc.n = n;
-    std::fill_n(z.l, n, 0.0);
+  // sum_{j=j0}^{j1} w_j x_j y_{k-j} into z (the Weights say which w_j).
+  auto conv_into = [&](int xa, int yb, int j0, int j1, Weights weights, Form z) {
     const std::size_t xs = slot(xa, 0), ys = slot(yb, 0);
-    const double *xc = &c_[xs], *xr = &r_[xs], *xd = &rad_[xs], *xl = &l_[xs * max_symbols_];
-    const double *yc = &c_[ys], *yr = &r_[ys], *yd = &rad_[ys], *yl = &l_[ys * max_symbols_];
-    const std::size_t stride = static_cast<std::size_t>(max_symbols_);
-    for (int j = j0; j <= j1; ++j) {
-      const int q = k - j;
-      acc.add_raw(xc[j], xl + j * stride, xr[j], xd[j], yc[q], yl + q * stride, yr[q], yd[q],
-                  weighted ? static_cast<double>(j) : 1.0);
-    }
-    acc.finish(z);
+    convolve(&c_[xs], &l_[xs * max_symbols_], &r_[xs], &rad_[xs], &c_[ys], &l_[ys * max_symbols_],
+             &r_[ys], &rad_[ys], static_cast<std::size_t>(max_symbols_), j0, j1, k, weights, n, z);
   };
   auto product_into = [&](const AffineView& x, double xrad, const AffineView& y, double yrad,
                           Form z) {
@@ -351,28 +404,17 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
     }
     case ExprOp::kMul:
       if (nodes[nd.a].time_constant) {
-        conv_into(nd.a, nd.b, 0, 0, false, z);
+        conv_into(nd.a, nd.b, 0, 0, Weights::kOne, z);
       } else if (nodes[nd.b].time_constant) {
-        conv_into(nd.a, nd.b, k, k, false, z);
+        conv_into(nd.a, nd.b, k, k, Weights::kOne, z);
       } else {
-        conv_into(nd.a, nd.b, 0, k, false, z);
+        conv_into(nd.a, nd.b, 0, k, Weights::kOne, z);
       }
       break;
-    case ExprOp::kSqr: {
+    case ExprOp::kSqr:
       // sum_j a_j a_{k-j} = 2 sum_{j < k/2} a_j a_{k-j} (+ a_{k/2}^2): half the products.
-      ProductSum acc;
-      acc.l = z.l;
-      acc.n = n;
-      std::fill_n(z.l, n, 0.0);
-      for (int j = 0; 2 * j < k; ++j) {
-        acc.add(view(nd.a, j), rad(nd.a, j), view(nd.a, k - j), rad(nd.a, k - j), 2.0);
-      }
-      if (k % 2 == 0) {
-        acc.add(view(nd.a, k / 2), rad(nd.a, k / 2), view(nd.a, k / 2), rad(nd.a, k / 2), 1.0);
-      }
-      acc.finish(z);
+      conv_into(nd.a, nd.a, 0, k / 2, Weights::kSquare, z);
       break;
-    }
     case ExprOp::kDiv: {
       Form rc{&recip_c_[i], &recip_l_[static_cast<std::size_t>(i) * max_symbols_], &recip_r_[i]};
       if (k == 0) {
@@ -400,7 +442,7 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
         // slot itself: it is overwritten by the product below, so copy it first).
         std::vector<double>& scratch = scratch_;
         scratch.assign(static_cast<std::size_t>(n) + 2, 0.0);
-        conv_into(nd.b, i, 1, k, false, z);
+        conv_into(nd.b, i, 1, k, Weights::kOne, z);
         Form num{&scratch[0], &scratch[2], &scratch[1]};
         add_forms(view(nd.a, k), AffineView{z.c, z.l, z.r, n}, -1.0, num, n);
         const AffineView numv{num.c, num.l, num.r, n};
@@ -429,8 +471,8 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
         scratch.assign(2 * (static_cast<std::size_t>(n) + 2), 0.0);
         Form ts{&scratch[0], &scratch[2], &scratch[1]};
         Form tc{&scratch[n + 2], &scratch[n + 4], &scratch[n + 3]};
-        conv_into(nd.a, ci, 1, k, true, ts);
-        conv_into(nd.a, si, 1, k, true, tc);
+        conv_into(nd.a, ci, 1, k, Weights::kIndex, ts);
+        conv_into(nd.a, si, 1, k, Weights::kIndex, tc);
         const Interval inv_k = Interval(1.0) / Interval(static_cast<double>(k));
         const AffineView vs{ts.c, ts.l, ts.r, n}, vc{tc.c, tc.l, tc.r, n};
         scale(vs, radius_of(ts.l, *ts.r, n), inv_k, zs, n);
