@@ -348,10 +348,9 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       centre_pass();
       choose_step(centre_magnitude);
     }
-    // Taylor coefficients over the whole set, with gradients (independent of h).
+    // Taylor coefficients over the whole set (independent of h): affine forms, or intervals with
+    // gradients for the mean-value form (below).
     const int KJ = std::min(options_.jacobian_order, K);
-    // Coefficients over the set: the hull over sub-boxes of boxh (cut along the widest used
-    // states).
     auto& ch = ws_->coef_hull;
     auto& gh = ws_->grad_hull;
     ch.assign(static_cast<std::size_t>(n) * (K + 1), Interval::empty());
