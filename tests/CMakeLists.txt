@@ -70,6 +70,9 @@ target_link_libraries(interval_benchmark PRIVATE vnmpc::model Boost::boost bench
 
 add_executable(filters_benchmark benchmarks/filters_benchmark.cpp)
 target_link_libraries(filters_benchmark PRIVATE vnmpc::filters benchmark::benchmark)
+
+add_executable(taylor_benchmark benchmarks/taylor_benchmark.cpp)
+target_link_libraries(taylor_benchmark PRIVATE vnmpc::model benchmark::benchmark)
 endif()
 
 add_subdirectory(cli)
