@@ -39,76 +39,12 @@ struct Form {
 // The diagonal of X Y, sum_s x_s y_s e_s^2 with e_s^2 in [0, 1], lies in [D - A, D + A] / 2
 // (D = sum x_s y_s, A = sum |x_s y_s|), while rad x rad y counted A for it: its centre D / 2
 // moves to c and A / 2 (a lower bound of it) is taken off the radius at the end.
-struct ProductSum {
-  double c = 0.0, ac = 0.0, al = 0.0, e = 0.0;
-  double reduction = 0.0;  // sum of lower bounds of A / 2
-  double* l = nullptr;
-  int n = 0;
-  int terms = 0;
-
-  void add(const AffineView& x, double xrad, const AffineView& y, double yrad, double w) {
-    add_raw(*x.c, x.l, *x.r, xrad, *y.c, y.l, *y.r, yrad, w);
-  }
-
-  // The same on the raw parts (centre, coefficients, error radius, radius) of x and y.
-  void add_raw(double x_c, const double* xl, double x_r, double xrad, double y_c, const double* yl,
-               double y_r, double yrad, double w) {
-    const double xc = w * x_c;
-    const double yc = y_c;
-    const double aw = std::fabs(w);
-    const double p = xc * yc;
-    // The linear terms' magnitudes sum to at most |xc| rad y + |yc| |w| rad x (the radii include
-    // the linear parts), which bounds their rounding errors.
-    al += std::fabs(xc) * yrad + std::fabs(yc) * (aw * xrad);
-    // Linear part (vectorises), then the diagonal sums with four partial sums each (any
-    // summation order keeps the (n + 2)-rounding bound).
-    const double ycw = yc * w;
-    for (int s = 0; s < n; ++s) l[s] += xc * yl[s] + ycw * xl[s];
-    double ds[4] = {0.0, 0.0, 0.0, 0.0}, da[4] = {0.0, 0.0, 0.0, 0.0};
-    int s = 0;
-    for (; s + 4 <= n; s += 4) {
-      for (int q = 0; q < 4; ++q) {
-        const double d = xl[s + q] * yl[s + q];
-        ds[q] += d;
-        da[q] += std::fabs(d);
-      }
-    }
-    for (; s < n; ++s) {
-      const double d = xl[s] * yl[s];
-      ds[0] += d;
-      da[0] += std::fabs(d);
-    }
-    const double dsum = w * ((ds[0] + ds[1]) + (ds[2] + ds[3]));
-    const double dabs = aw * ((da[0] + da[1]) + (da[2] + da[3]));
-    const double half = 0.5 * dsum;
-    c += p + half;  // one dependent addition per term (the bound counts two per term)
-    ac += std::fabs(p) + std::fabs(half);
-    // dsum and dabs carry at most n + 3 roundings (the products, the sums, the weight).
-    const double slack = (static_cast<double>(n) + 5.0) * kU;
-    e += std::fabs(xc) * y_r + std::fabs(yc) * (aw * x_r) + aw * xrad * yrad + slack * (0.5 * dabs);
-    reduction += (0.5 * dabs) * (1.0 - slack);
-    ++terms;
-  }
-
-  // Writes the sum into z (z.l must be the array `l` accumulated into).
-  void finish(Form z) const {
-    *z.c = c;
-    const double t = static_cast<double>(terms);
-    const double gamma = (2.0 * t + 4.0) * kU;
-    // e: terms of at most 6 roundings each, summed over T terms; then 4 more operations here.
-    const double upper = inflate(e * (1.0 + (3.0 * t + 8.0) * kU) + gamma * (ac + al), 6.0) +
-                         (4.0 * t + 4.0) * kTiny;
-    // A lower bound of the exact reduction (its sum in round-to-nearest, shrunk).
-    const double cut = reduction * (1.0 - (t + 4.0) * kU);
-    *z.r = std::max(succ_bound(upper - cut), 0.0);
-  }
-};
-
-// The convolution sum_{j=j0}^{j1} w_j x_j y_{k-j} of two coefficient sequences (centres xc,
-// coefficient rows xl with the given stride, error radii xr, radii xd), into z: the same sum and
-// bounds as ProductSum, evaluated symbol by symbol so that each linear coefficient and each
-// diagonal sum stays in a register across the terms. The diagonal totals D, A are now sums of
-// T n products, so their rounding slack is (T n + 5) 2u.
+//
+// convolve() evaluates the convolution sum_{j=j0}^{j1} w_j x_j y_{k-j} of two coefficient
+// sequences (centres xc, coefficient rows xl with the given stride, error radii xr, radii xd)
+// into z symbol by symbol, so that each linear coefficient and each diagonal sum stays in a
+// register across the terms. The diagonal totals D, A are sums of T n products: their rounding
+// slack is (T n + 5) 2u. A single product is the case j0 = j1 = k = 0.
 enum class Weights { kOne, kIndex, kSquare };  // w_j = 1; w_j = j; 2 (1 where j = k - j)
 
 void convolve(const double* xc, const double* xl, const double* xr, const double* xd,
@@ -380,14 +316,8 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
              &r_[ys], &rad_[ys], static_cast<std::size_t>(max_symbols_), j0, j1, k, weights, n, z);
   };
   auto product_into = [&](const AffineView& x, double xrad, const AffineView& y, double yrad,
-                          Form z) {
-    ProductSum acc;
-    acc.l = z.l;
-    acc.n = n;
-    // x, y may alias nothing in z (callers use scratch forms).
-    std::fill_n(z.l, n, 0.0);
-    acc.add(x, xrad, y, yrad, 1.0);
-    acc.finish(z);
+                          Form z) {  // x, y must not alias z (callers use scratch forms)
+    convolve(x.c, x.l, x.r, &xrad, y.c, y.l, y.r, &yrad, 0, 0, 0, 0, Weights::kOne, n, z);
   };
   Form z = form(i, k);
   switch (nd.op) {
