@@ -51,4 +51,22 @@ std::vector<Interval> parse_box(const std::string& text, std::size_t count,
   return out;
 }
 
+void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& options) {
+  app.add_option("--order", options.order, "Taylor order (wide sets)")->capture_default_str();
+  app.add_option_function<std::string>(
+         "--flow", [&options](const std::string& flow) { options.affine = flow == "affine"; },
+         "Flow over wide sets: affine (affine forms in the symbols) or mean-value (interval "
+         "Jacobian over sub-boxes)")
+      ->check(CLI::IsMember({"affine", "mean-value"}))
+      ->default_str(options.affine ? "affine" : "mean-value");
+  app.add_option("--thin-order", options.thin_order,
+                 "Taylor order for point-like steps (set, parameters and input all thinner than "
+                 "1e-6)")
+      ->capture_default_str();
+  app.add_option("--abs-tol", options.abs_tol, "Local error target per step")
+      ->capture_default_str();
+  app.add_option("--rel-tol", options.rel_tol, "Local error target relative to width")
+      ->capture_default_str();
+}
+
 }  // namespace vnmpc::cli

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "model/interval.h"
+#include "model/validated_integrator.h"
 
 namespace vnmpc::cli {
 
@@ -38,6 +39,10 @@ Subcommand add_filter(CLI::App& root);
 Subcommand add_dsp(CLI::App& root);
 Subcommand add_generate(CLI::App& root);
 Subcommand add_identify(CLI::App& root);
+
+/// The validated integrator's options shared by `simulate` and `bench`: --order, --flow,
+/// --thin-order, --abs-tol, --rel-tol (writing into `options`, which must outlive `app`).
+void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& options);
 
 /// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
 /// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.

@@ -24,7 +24,6 @@ struct BenchOptions {
   double min_seconds = 1.0;
   int max_runs = 21;
   ValidatedIntegratorOptions integrator;
-  std::string flow = "affine";
 };
 
 // Peers' figures from shared/BENCHMARKS.md (seconds; widths of y1..y4 or y3; lower bounds).
@@ -46,8 +45,7 @@ std::map<std::string, Peer> peers() {
   };
 }
 
-int run_bench(BenchOptions o) {
-  o.integrator.affine = o.flow == "affine";
+int run_bench(const BenchOptions& o) {
   FurutaPendulum model;
   const auto peer = peers();
   std::vector<std::vector<std::string>> rows;
@@ -158,22 +156,8 @@ Subcommand add_bench(CLI::App& root) {
   app->add_option("--min-seconds", o->min_seconds,
                   "Repeat each problem until this much time, for the median")
       ->capture_default_str();
-  app->add_option("--order", o->integrator.order, "Taylor order (wide sets)")
-      ->capture_default_str();
-  app->add_option("--flow", o->flow,
-                  "Flow over wide sets: affine (affine forms in the symbols) or mean-value "
-                  "(interval Jacobian over sub-boxes)")
-      ->check(CLI::IsMember({"affine", "mean-value"}))
-      ->capture_default_str();
-  app->add_option("--thin-order", o->integrator.thin_order,
-                  "Taylor order for point-like steps (set, parameters and input all thinner than "
-                  "1e-6)")
-      ->capture_default_str();
+  add_integrator_options(*app, o->integrator);
   app->add_option("--jacobian-order", o->integrator.jacobian_order, "Order of the Jacobian part")
-      ->capture_default_str();
-  app->add_option("--abs-tol", o->integrator.abs_tol, "Local error target per step")
-      ->capture_default_str();
-  app->add_option("--rel-tol", o->integrator.rel_tol, "Local error target relative to width")
       ->capture_default_str();
   return {
       app, [o] {

@@ -26,16 +26,14 @@ struct SimulateOptions {
   double control_step = 0.0;
   std::string out;
   ValidatedIntegratorOptions integrator;
-  std::string flow = "affine";
 };
 
-int run_simulate(SimulateOptions o) {
+int run_simulate(const SimulateOptions& o) {
   FurutaPendulum model;
   const ParameterSet params = load_parameter_set(o.params, model);
   const std::vector<Interval> y0 = parse_box(o.y0, model.n_states(), "--y0");
   if (!(o.t_end > 0.0)) throw UsageError("--t-end: expected a positive end time in seconds");
   if (o.tau.empty() == o.input.empty()) throw UsageError("give exactly one of --tau and --input");
-  o.integrator.affine = o.flow == "affine";
   if (const std::string why = o.integrator.validate(); !why.empty()) throw UsageError(why);
 
   // The input as segments [t_j, t_{j+1}) with one unknown value each in its box.
@@ -122,21 +120,7 @@ Subcommand add_simulate(CLI::App& root) {
                   "this length (s)");
   app->add_option("--t-end", o->t_end, "End time (s)")->required();
   app->add_option("--out", o->out, "Output TUBE.csv")->required();
-  app->add_option("--order", o->integrator.order, "Taylor order (wide sets)")
-      ->capture_default_str();
-  app->add_option("--flow", o->flow,
-                  "Flow over wide sets: affine (affine forms in the symbols) or mean-value "
-                  "(interval Jacobian over sub-boxes)")
-      ->check(CLI::IsMember({"affine", "mean-value"}))
-      ->capture_default_str();
-  app->add_option("--thin-order", o->integrator.thin_order,
-                  "Taylor order for point-like steps (set, parameters and input all thinner than "
-                  "1e-6)")
-      ->capture_default_str();
-  app->add_option("--abs-tol", o->integrator.abs_tol, "Local error target per step")
-      ->capture_default_str();
-  app->add_option("--rel-tol", o->integrator.rel_tol, "Local error target relative to width")
-      ->capture_default_str();
+  add_integrator_options(*app, o->integrator);
   return {app, [o] { return run_simulate(*o); }};
 }
 
