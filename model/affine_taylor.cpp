@@ -190,11 +190,8 @@ Interval AffineView::range() const {
 AffineTaylorEvaluator::AffineTaylorEvaluator(const ExprGraph& graph, int max_order, int max_symbols)
     : graph_(graph), max_order_(max_order), max_symbols_(max_symbols) {
   if (max_order < 0 || max_symbols < 0) throw std::invalid_argument("expected order, symbols >= 0");
-  state_node_.assign(graph.states(), -1);
+  state_node_ = graph.state_nodes();
   const auto& nodes = graph.nodes();
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (nodes[i].op == ExprOp::kState) state_node_[nodes[i].index] = static_cast<int>(i);
-  }
   const std::size_t slots = nodes.size() * static_cast<std::size_t>(max_order + 1);
   c_.assign(slots, 0.0);
   r_.assign(slots, 0.0);

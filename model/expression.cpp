@@ -62,6 +62,15 @@ int ExprGraph::add(ExprNode node) {
   return id;
 }
 
+std::vector<int> ExprGraph::state_nodes() const {
+  std::vector<int> out(static_cast<std::size_t>(states_), -1);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (nodes_[i].op == ExprOp::kState)
+      out[static_cast<std::size_t>(nodes_[i].index)] = static_cast<int>(i);
+  }
+  return out;
+}
+
 int ExprGraph::constant(const Interval& v) {
   ExprNode n;
   n.op = ExprOp::kConst;

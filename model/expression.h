@@ -59,6 +59,8 @@ class ExprGraph {
   int states() const { return states_; }
   int inputs() const { return inputs_; }
   int params() const { return params_; }
+  /// The node of each state variable (-1 for a state no node reads).
+  std::vector<int> state_nodes() const;
 
   /// Interval evaluation of all nodes (natural extension); `values` is resized to nodes().size().
   void evaluate(const Interval* y, const Interval* u, const Interval* p,

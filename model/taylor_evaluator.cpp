@@ -87,11 +87,8 @@ Interval conv(const Interval* a, const Interval* b, int j0, int j1, int k, bool 
 TaylorEvaluator::TaylorEvaluator(const ExprGraph& graph, int max_order, int max_grad)
     : graph_(graph), max_order_(max_order), max_grad_(max_grad) {
   if (max_order < 0 || max_grad < 0) throw std::invalid_argument("expected order, grad >= 0");
-  state_node_.assign(graph.states(), -1);
+  state_node_ = graph.state_nodes();
   const auto& nodes = graph.nodes();
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (nodes[i].op == ExprOp::kState) state_node_[nodes[i].index] = static_cast<int>(i);
-  }
   for (int s = 0; s < graph.states(); ++s) {
     if (state_node_[s] < 0) throw std::invalid_argument("every state needs a node in the graph");
     if (graph.outputs().at(s) < 0) throw std::invalid_argument("every state needs an output");
