@@ -291,7 +291,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, n);
   std::vector<int> perm(n), order(n), cut;  // QR column order; states cut for the Jacobian
   std::vector<Interval> sub(n);
-  std::vector<double> weight(n), center_new(n);
+  std::vector<double> weight(n), center_new(n), scale(n);
 
   const double thin = options_.jacobian_split_width;
   bool thin_inputs = true;
@@ -667,14 +667,38 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         }
       }
     }
-    // New basis: QR of mid(Mr) with columns sorted by their size times the width of r.
+    // New basis B = D Q: Q from the QR of D^-1 mid(Mr), columns sorted by their size times the
+    // width of r, with D = diag(2^k_i) the scale of what is wrapped in each component (its part
+    // of Mr r plus e). Unscaled, an orthogonal basis mixes components of different scales (an
+    // angle in rad and a speed in rad/s), and wrapping the error box e in it spreads the
+    // speeds' error into the angles. Powers of two keep B = D Q and B^-1 = Q^-1 D^-1 exact.
+    // Point-like steps keep D = I: there only rounding is wrapped, and the orthogonal basis is
+    // the better conditioned one (B1p: w(y3, 4 s) 1e-11 with it, 4e-9 scaled).
+    for (int i = 0; i < n; ++i) {
+      double size = e[i].rad();
+      for (int l = 0; l < n; ++l) size += std::fabs(mid_mr(i, l)) * r_in[l].rad();
+      const bool usable = !thin_now && std::isfinite(size) && size > 1e-200;
+      scale[i] = usable ? std::ldexp(1.0, std::ilogb(size)) : 1.0;
+    }
     std::iota(perm.begin(), perm.end(), 0);
-    for (int l = 0; l < n; ++l) weight[l] = mid_mr.col(l).norm() * r_in[l].width();
+    for (int l = 0; l < n; ++l) {
+      double norm2 = 0.0;
+      for (int i = 0; i < n; ++i) norm2 += std::pow(mid_mr(i, l) / scale[i], 2);
+      weight[l] = std::sqrt(norm2) * r_in[l].width();
+    }
     std::stable_sort(perm.begin(), perm.end(), [&](int x, int y) { return weight[x] > weight[y]; });
-    for (int l = 0; l < n; ++l) sorted.col(l) = mid_mr.col(perm[l]);
+    for (int l = 0; l < n; ++l) {
+      for (int i = 0; i < n; ++i) sorted(i, l) = mid_mr(i, perm[l]) / scale[i];
+    }
     qr.compute(sorted);
     q = qr.householderQ();
     if (!q.allFinite()) q.setIdentity();
+    // Entries that D would scale into the subnormal range are dropped, so that D Q is exact.
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        if (std::fabs(q(i, j)) * scale[i] < 1e-290) q(i, j) = 0.0;
+      }
+    }
     // Enclosure of q^-1: with E = I - q^T q and ||E|| < 1, q^-1 = (I - E)^-1 q^T, so every
     // entry of q^-1 - q^T is bounded by ||E|| / (1 - ||E||) * max|q|.
     double enorm = 0.0, qmax = 0.0;
@@ -697,7 +721,11 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
                              static_cast<double>(n);
     const double slack = slack_i.hi();
     for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j) qinv[i * n + j] = Interval(q(j, i)) + symmetric(slack);
+      for (int j = 0; j < n; ++j)
+        qinv[i * n + j] = (Interval(q(j, i)) + symmetric(slack)) * Interval(1.0 / scale[j]);
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) q(i, j) *= scale[i];  // exact: a power of two, no underflow
     }
     // r' = (Q^-1 Mr) r + Q^-1 (e - yhat')
     for (int i = 0; i < n; ++i) center_new[i] = e[i].mid();

@@ -310,10 +310,20 @@ TEST(ValidatedIntegrator, PartitioningTightensTheConstantInputCase) {
     one_piece.jacobian_pieces = 1;
     const PartitionedRun split = run_partitioned(p, model, one_piece, po);
     ASSERT_TRUE(split.hull.summary.ok()) << split.hull.summary.brief_report();
-    // Lower bounds of the true widths (BENCHMARKS.md): sound enclosures are at least this wide.
-    const double lower[] = {0.39, 2.78, 0.20, 0.84};
+    // Lower bounds of the true widths: the hull of 41 sampled constant inputs (BENCHMARKS.md
+    // gives 0.39, 2.78, 0.20, 0.84 to two digits). Sound enclosures are at least this wide.
+    std::vector<double> y0, params, lower(4), lo(4, 1e300), hi(4, -1e300);
+    for (const auto& x : p.y0) y0.push_back(x.mid());
+    for (const auto& x : p.params) params.push_back(x.mid());
+    for (int k = 0; k <= 40; ++k) {
+      const double tau = p.inputs[0][0].lo() + p.inputs[0][0].width() * k / 40.0;
+      const auto y =
+          simulate_point(model, y0, params, {p.dt, {{tau}}}, {p.t_end}, {1e-13, 1e-13, 1e-5})[0];
+      for (int i = 0; i < 4; ++i) lo[i] = std::min(lo[i], y[i]), hi[i] = std::max(hi[i], y[i]);
+    }
+    for (int i = 0; i < 4; ++i) lower[i] = hi[i] - lo[i] - 1e-9;  // the reference's own error
     for (int i = 0; i < 4; ++i) {
-      EXPECT_GE(split.hull.end[i].width(), lower[i] * 0.999) << i;
+      EXPECT_GE(split.hull.end[i].width(), lower[i]) << i;
       EXPECT_LE(split.hull.end[i].width(), lower[i] * 1.5) << i;
     }
   }
