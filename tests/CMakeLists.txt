@@ -35,6 +35,10 @@ add_executable(validated_integrator_test model/validated_integrator_test.cpp)
 target_link_libraries(validated_integrator_test PRIVATE vnmpc::model GTest::gtest GTest::gtest_main)
 add_test(NAME validated_integrator COMMAND validated_integrator_test)
 set_tests_properties(validated_integrator PROPERTIES LABELS soundness TIMEOUT 1200)
+add_executable(refined_hull_test model/refined_hull_test.cpp)
+target_link_libraries(refined_hull_test PRIVATE vnmpc::model GTest::gtest GTest::gtest_main)
+add_test(NAME refined_hull COMMAND refined_hull_test)
+set_tests_properties(refined_hull PROPERTIES LABELS soundness TIMEOUT 1200)
 
 # The MPFI oracle test, twice: against the library at -O3 (the normal build) and against a copy
 # of the interval sources compiled at -O0, so correctness cannot depend on optimisation. (The
