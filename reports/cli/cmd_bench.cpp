@@ -11,6 +11,7 @@
 
 #include "model/benchmark_problems.h"
 #include "model/furuta_pendulum.h"
+#include "model/refined_hull.h"
 #include "reports/cli/cli_common.h"
 #include "reports/tables.h"
 
@@ -24,7 +25,42 @@ struct BenchOptions {
   double min_seconds = 1.0;
   int max_runs = 21;
   ValidatedIntegratorOptions integrator;
+  RefineOptions refine{0.05, 2000, 20.0};
 };
+
+// The problems: SPEC §8's, then derived ones: B3/8 (the constant input cut into 8 pieces) and
+// B2/r, B4/r (branch and bound over the uncertainty box until the hull is tight, refined_hull.h).
+enum class Variant { kSingle, kEightPieces, kRefined };
+
+Variant variant_of(const std::string& name) {
+  if (name.ends_with("/8")) return Variant::kEightPieces;
+  if (name.ends_with("/r")) return Variant::kRefined;
+  return Variant::kSingle;
+}
+
+std::vector<BenchmarkProblem> bench_problems() {
+  std::vector<BenchmarkProblem> problems = benchmark_problems();
+  for (const auto& p : benchmark_problems()) {
+    BenchmarkProblem derived = p;
+    if (p.name == "B3") {
+      derived.name = "B3/8";
+      derived.description = p.description + ", input cut into 8 pieces";
+    } else if (p.name == "B2" || p.name == "B4") {
+      derived.name = p.name + "/r";
+      derived.description = p.description + ", refined by branch and bound";
+    } else {
+      continue;
+    }
+    problems.push_back(derived);
+  }
+  return problems;
+}
+
+std::string names_of(const std::vector<BenchmarkProblem>& problems) {
+  std::string names;
+  for (const auto& p : problems) names += (names.empty() ? "" : " ") + p.name;
+  return names;
+}
 
 // Peers' figures from shared/BENCHMARKS.md (seconds; widths of y1..y4 or y3; lower bounds).
 struct Peer {
@@ -49,15 +85,7 @@ int run_bench(const BenchOptions& o) {
   FurutaPendulum model;
   const auto peer = peers();
   std::vector<std::vector<std::string>> rows;
-  std::vector<BenchmarkProblem> problems = benchmark_problems();
-  for (const auto& p : benchmark_problems()) {
-    if (p.name == "B3") {  // B3 again, the constant input cut into 8 pieces (sound: hull of pieces)
-      BenchmarkProblem split = p;
-      split.name = "B3/8";
-      split.description = p.description + ", input cut into 8 pieces";
-      problems.push_back(split);
-    }
-  }
+  const std::vector<BenchmarkProblem> problems = bench_problems();
   for (const auto& problem : problems) {
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), problem.name) == o.only.end()) {
       continue;
@@ -72,8 +100,10 @@ int run_bench(const BenchOptions& o) {
     ValidatedIntegrator integrator(model, o.integrator);
     const double setup_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
+    const Variant variant = variant_of(problem.name);
+    RefinedRun refined;
     do {
-      if (problem.name == "B3/8") {
+      if (variant == Variant::kEightPieces) {
         PartitionOptions po;
         po.initial_pieces = 8;
         po.max_pieces = 8;
@@ -81,12 +111,17 @@ int run_bench(const BenchOptions& o) {
         ValidatedIntegratorOptions split = o.integrator;
         split.jacobian_pieces = 1;
         run = run_partitioned(problem, model, split, po).hull;
+      } else if (variant == Variant::kRefined) {
+        refined = refine_hull(problem, integrator, o.refine);
+        run = refined.hull;
       } else {
         run = run_benchmark(problem, integrator);
       }
       times.push_back(run.summary.seconds);
       total += run.summary.seconds;
-    } while (total < o.min_seconds && static_cast<int>(times.size()) < o.max_runs);
+      // A refinement is a search of seconds: it runs once.
+    } while (variant != Variant::kRefined && total < o.min_seconds &&
+             static_cast<int>(times.size()) < o.max_runs);
     std::sort(times.begin(), times.end());
     const double median = times[times.size() / 2];
     const bool completed = run.summary.ok();
@@ -111,6 +146,17 @@ int run_bench(const BenchOptions& o) {
         }
         j["width_y3_at"] = at;
       }
+      if (variant == Variant::kRefined) {
+        const auto& sw = refined.sampled_end;
+        j["pieces"] = refined.pieces;
+        j["integrations"] = refined.integrations;
+        j["point_simulations"] = refined.point_simulations;
+        j["converged"] = refined.converged;
+        j["sampled_width"] = {{"y1", sw[0].width()},
+                              {"y2", sw[1].width()},
+                              {"y3", sw[2].width()},
+                              {"y4", sw[3].width()}};
+      }
       if (!completed) j["message"] = run.summary.message;
       std::cout << j.dump() << '\n';
     }
@@ -121,7 +167,7 @@ int run_bench(const BenchOptions& o) {
       y3_at += (i ? ", " : "") + reports::fmt(problem.report_times[i], 3) +
                "s:" + reports::fmt(run.at_report[i][2].width(), 2);
     }
-    const Peer& p = peer.count(problem.name) ? peer.at(problem.name) : peer.at("B3");
+    const Peer& p = peer.at(problem.name.substr(0, problem.name.find('/')));
     std::string ratio = "-";
     if (completed && p.best_seconds > 0.0)
       ratio = reports::fmt(p.best_seconds / median, 3) + "x faster";
@@ -152,9 +198,20 @@ Subcommand add_bench(CLI::App& root) {
   CLI::App* app =
       root.add_subcommand("bench", "Peer benchmark problems B1-B4 (SPEC §8): timings and widths");
   app->add_flag("--json", o->json, "One JSON object per problem and line instead of the table");
-  app->add_option("--only", o->only, "Run only these problems (B1 B1p B2 B3 B3/8 B3i B4)");
+  app->add_option("--only", o->only,
+                  "Run only these problems (" + names_of(bench_problems()) + ")");
   app->add_option("--min-seconds", o->min_seconds,
                   "Repeat each problem until this much time, for the median")
+      ->capture_default_str();
+  app->add_option("--refine-integrations", o->refine.max_integrations,
+                  "B2/r, B4/r: at most this many validated integrations")
+      ->capture_default_str();
+  app->add_option("--refine-seconds", o->refine.max_seconds,
+                  "B2/r, B4/r: stop refining after this many seconds")
+      ->capture_default_str();
+  app->add_option("--refine-tolerance", o->refine.tolerance,
+                  "B2/r, B4/r: done when every hull bound is within this share of the sampled "
+                  "width beyond the sampled hull")
       ->capture_default_str();
   add_integrator_options(*app, o->integrator);
   app->add_option("--jacobian-order", o->integrator.jacobian_order, "Order of the Jacobian part")
@@ -162,11 +219,15 @@ Subcommand add_bench(CLI::App& root) {
   return {
       app, [o] {
         if (const std::string why = o->integrator.validate(); !why.empty()) throw UsageError(why);
+        if (o->refine.max_integrations < 2 || !(o->refine.max_seconds > 0.0) ||
+            !(o->refine.tolerance >= 0.0)) {
+          throw UsageError(
+              "expected --refine-integrations >= 2, --refine-seconds > 0, --refine-tolerance >= 0");
+        }
+        const auto all = bench_problems();
         for (const auto& name : o->only) {
-          const auto all = benchmark_problems();
-          if (name != "B3/8" &&
-              std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; })) {
-            throw UsageError("--only: unknown problem '" + name + "' (B1 B1p B2 B3 B3/8 B3i B4)");
+          if (std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; })) {
+            throw UsageError("--only: unknown problem '" + name + "' (" + names_of(all) + ")");
           }
         }
         return run_bench(*o);
