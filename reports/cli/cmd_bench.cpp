@@ -29,7 +29,8 @@ struct BenchOptions {
 };
 
 // The problems: SPEC §8's, then derived ones: B3/8 (the constant input cut into 8 pieces) and
-// B2/r, B4/r (branch and bound over the uncertainty box until the hull is tight, refined_hull.h).
+// B1/r, B2/r, B4/r (branch and bound over the uncertainty box until the hull is tight,
+// refined_hull.h).
 enum class Variant { kSingle, kEightPieces, kRefined };
 
 Variant variant_of(const std::string& name) {
@@ -45,7 +46,7 @@ std::vector<BenchmarkProblem> bench_problems() {
     if (p.name == "B3") {
       derived.name = "B3/8";
       derived.description = p.description + ", input cut into 8 pieces";
-    } else if (p.name == "B2" || p.name == "B4") {
+    } else if (p.name == "B1" || p.name == "B2" || p.name == "B4") {
       derived.name = p.name + "/r";
       derived.description = p.description + ", refined by branch and bound";
     } else {
@@ -204,14 +205,15 @@ Subcommand add_bench(CLI::App& root) {
                   "Repeat each problem until this much time, for the median")
       ->capture_default_str();
   app->add_option("--refine-integrations", o->refine.max_integrations,
-                  "B2/r, B4/r: at most this many validated integrations")
+                  "B1/r, B2/r, B4/r: at most this many validated integrations")
       ->capture_default_str();
   app->add_option("--refine-seconds", o->refine.max_seconds,
-                  "B2/r, B4/r: stop refining after this many seconds")
+                  "B1/r, B2/r, B4/r: stop refining after this many seconds")
       ->capture_default_str();
-  app->add_option("--refine-tolerance", o->refine.tolerance,
-                  "B2/r, B4/r: done when every hull bound is within this share of the sampled "
-                  "width beyond the sampled hull")
+  app->add_option(
+         "--refine-tolerance", o->refine.tolerance,
+         "B1/r, B2/r, B4/r: done when every hull bound is within this share of the sampled "
+         "width beyond the sampled hull")
       ->capture_default_str();
   add_integrator_options(*app, o->integrator);
   app->add_option("--jacobian-order", o->integrator.jacobian_order, "Order of the Jacobian part")
