@@ -135,9 +135,10 @@ void add_forms(const AffineView& x, const AffineView& y, double sign, Form z, in
 }
 
 // z = f(x) by the linearisation f(xc) + f'(xc) X + remainder, where f(xc) and f'(xc) are given
-// as intervals and |remainder| <= rem_bound; or the plain interval `whole` (the range of f over
-// the range of x) when that is tighter.
-void linearised(const AffineView& x, const Interval& f0, const Interval& f1, double rem_bound,
+// as intervals and the remainder lies in the interval `rem` (the Lagrange form f''(xi) X^2 / 2
+// is one-sided where f'' keeps its sign, and its centre moves to c); or the plain interval
+// `whole` (the range of f over the range of x) when that is tighter.
+void linearised(const AffineView& x, const Interval& f0, const Interval& f1, const Interval& rem,
                 const Interval& whole, Form z, int n) {
   const double dm = f1.mid();
   double lin_abs = 0.0, mag = 0.0;
@@ -146,11 +147,11 @@ void linearised(const AffineView& x, const Interval& f0, const Interval& f1, dou
     lin_abs += std::fabs(x.l[s]);
     mag += std::fabs(z.l[s]);
   }
-  *z.c = f0.mid();
-  double e = f0.rad();
-  e = inflate(
-      e + f1.rad() * lin_abs + f1.mag() * *x.r + rem_bound + (mag + std::fabs(*z.c)) * (2.0 * kU),
-      2.0 * n + 12.0);
+  const Interval constant = f0 + rem;
+  *z.c = constant.mid();
+  double e = constant.rad();
+  e = inflate(e + f1.rad() * lin_abs + f1.mag() * *x.r + (mag + std::fabs(*z.c)) * (2.0 * kU),
+              2.0 * n + 12.0);
   *z.r = e;
   // Fallback: the range alone, once the error part alone is wider than the whole range (the
   // linear part is then no use; otherwise it is kept, as it carries the dependencies).
@@ -353,11 +354,11 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
           ok_ = false;
           return;
         }
-        const double m = std::min(std::fabs(range.lo()), std::fabs(range.hi()));
         const Interval xc(*b.c);
         const Interval f0 = Interval(1.0) / xc;
         const Interval f1 = -sqr(f0);
-        const double rem = (sqr(Interval(brad)) / pow(Interval(m), 3)).hi();
+        // X^2 / xi^3 with X^2 in [0, brad^2] and xi in the range (of one sign).
+        const Interval rem = Interval(0.0, sqr(Interval(brad)).hi()) / pow(range, 3);
         linearised(b, f0, f1, rem, Interval(1.0) / range, rc, n);
       }
       const AffineView recip{rc.c, rc.l, rc.r, n};
@@ -390,8 +391,10 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
         const Interval s0 = sin(xc), c0 = cos(xc);
         const Interval half_sq = sqr(Interval(xrad)) * 0.5;
         const Interval sr = sin(range), cr = cos(range);
-        linearised(x, s0, c0, (half_sq * sr.mag()).hi(), sr, zs, n);
-        linearised(x, c0, -s0, (half_sq * cr.mag()).hi(), cr, zc, n);
+        // sin x = s0 + c0 X - sin(xi) X^2 / 2, cos x = c0 - s0 X - cos(xi) X^2 / 2.
+        const Interval sq(0.0, half_sq.hi());
+        linearised(x, s0, c0, -(sq * sr), sr, zs, n);
+        linearised(x, c0, -s0, -(sq * cr), cr, zc, n);
       } else {
         // s_k = (1/k) sum j a_j c_{k-j},  c_k = -(1/k) sum j a_j s_{k-j}
         std::vector<double>& scratch = scratch_;
