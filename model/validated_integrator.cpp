@@ -29,6 +29,8 @@ std::string ValidatedIntegratorOptions::validate() const {
   if (!(min_step > 0.0) || !(max_step >= min_step)) return "expected 0 < min_step <= max_step";
   if (max_steps < 1) return "expected max_steps >= 1";
   if (max_input_symbols < 1) return "expected max_input_symbols >= 1";
+  if (remainder_symbol_steps < 0 || remainder_symbol_steps > 64)
+    return "expected remainder_symbol_steps in 0..64";
   if (!(blow_up_width > 0.0)) return "expected blow_up_width > 0";
   return {};
 }
@@ -106,8 +108,8 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
     throw std::invalid_argument("ValidatedIntegratorOptions: " + why);
   }
   const int max_grad = model.n_states() + model.n_params() + model.n_inputs();
-  const int max_symbols =
-      model.n_params() + (options_.max_input_symbols + 1) * model.n_inputs() + model.n_states();
+  const int max_symbols = model.n_params() + (options_.max_input_symbols + 1) * model.n_inputs() +
+                          (options_.remainder_symbol_steps + 1) * model.n_states();
   ws_ = std::make_unique<Workspace>(model, std::max(options_.order, options_.thin_order), max_grad,
                                     max_symbols);
   // States that f depends on (cutting the others cannot tighten anything).
@@ -215,35 +217,41 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       throw std::invalid_argument("expected bounded inputs");
     u_hat[l] = Interval(input[l].mid());
   }
+  // Folds symbol c into the remainder box: r += B^-1 (a_c sigma_c), then drops it (in place:
+  // no allocation once st.a has its capacity).
+  auto fold_symbol = [&](int c) {
+    const int s_count = static_cast<int>(st.symbols.size());
+    for (int i = 0; i < n; ++i) {
+      Interval add(0.0);
+      for (int q = 0; q < n; ++q)
+        add += st.b_inv[i * n + q] * (st.symbols[c] * st.a[q * s_count + c]);
+      st.r[i] += add;
+    }
+    for (int i = 0, to = 0; i < n; ++i) {
+      for (int k = 0; k < s_count; ++k) {
+        if (k != c) st.a[to++] = st.a[i * s_count + k];
+      }
+    }
+    st.a.resize(static_cast<std::size_t>(n) * (s_count - 1));
+    st.symbols.erase(st.symbols.begin() + c);
+    st.symbol_param.erase(st.symbol_param.begin() + c);
+  };
+  auto first_symbol = [&](auto&& kind) {
+    for (int c = 0; c < static_cast<int>(st.symbols.size()); ++c)
+      if (kind(st.symbol_param[c])) return c;
+    return -1;
+  };
+  constexpr int kRemainder = SetState::kRemainderSymbol;
+  auto is_input = [](int code) { return code < 0 && code != kRemainder; };
+  auto is_remainder = [](int code) { return code == kRemainder; };
   std::vector<int> input_symbol(m, -1);
   for (int l = 0; l < m; ++l) {
     if (input[l].is_point()) continue;
     // Fold the oldest input symbol into the remainder box when there are too many.
     if (st.input_symbols >= options_.max_input_symbols) {
-      const int s_count = static_cast<int>(st.symbols.size());
-      int oldest = -1;
-      for (int c = 0; c < s_count; ++c) {
-        if (st.symbol_param[c] < 0) {
-          oldest = c;
-          break;
-        }
-      }
+      const int oldest = first_symbol(is_input);
       if (oldest >= 0) {
-        for (int i = 0; i < n; ++i) {
-          Interval add(0.0);
-          for (int q = 0; q < n; ++q)
-            add += st.b_inv[i * n + q] * (st.symbols[oldest] * st.a[q * s_count + oldest]);
-          st.r[i] += add;
-        }
-        std::vector<double> a2(static_cast<std::size_t>(n) * (s_count - 1));
-        for (int i = 0; i < n; ++i) {
-          for (int c = 0, c2 = 0; c < s_count; ++c) {
-            if (c != oldest) a2[i * (s_count - 1) + c2++] = st.a[i * s_count + c];
-          }
-        }
-        st.a = std::move(a2);
-        st.symbols.erase(st.symbols.begin() + oldest);
-        st.symbol_param.erase(st.symbol_param.begin() + oldest);
+        fold_symbol(oldest);
         --st.input_symbols;
       }
     }
@@ -258,7 +266,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     input_symbol[l] = s_count;
     ++st.input_symbols;
   }
-  const int S = static_cast<int>(st.symbols.size());
+  int S = static_cast<int>(st.symbols.size());
 
   // Gradient directions: states, uncertain parameters, this step's uncertain inputs.
   auto& seeds = ws_->seeds;
@@ -287,6 +295,50 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       cmat(static_cast<std::size_t>(n) * n), qinv(static_cast<std::size_t>(n) * n), rnew(n), rep(n),
       dir(n);
   std::vector<double> anew(static_cast<std::size_t>(n) * S), tol(n);
+
+  // Remainder symbols (Options::remainder_symbol_steps), before a wide step: B r = B m +
+  // B (r - m) exactly, the second part as n symbols of their own and r the point m = mid(r).
+  // Those older than remainder_symbol_steps steps are folded back into r first.
+  const std::size_t max_symbols = static_cast<std::size_t>(ws_->affine.max_symbols());
+  st.a.reserve(static_cast<std::size_t>(n) * max_symbols);
+  st.symbols.reserve(max_symbols);
+  st.symbol_param.reserve(max_symbols);
+  anew.reserve(static_cast<std::size_t>(n) * max_symbols);
+  symbol_dim.reserve(max_symbols);
+  auto symbolise_remainder = [&] {
+    int count = 0;
+    for (int code : st.symbol_param) count += is_remainder(code);
+    while (count > 0 && count + n > options_.remainder_symbol_steps * n) {
+      fold_symbol(first_symbol(is_remainder));
+      --count;
+    }
+    for (int l = 0; l < n; ++l) {
+      if (st.r[l].is_point()) continue;
+      const int s_count = static_cast<int>(st.symbols.size());
+      const int s2 = s_count + 1;
+      st.a.resize(static_cast<std::size_t>(n) * s2);
+      for (int i = n - 1; i >= 0; --i) {  // widen the rows in place, from the back
+        for (int c = s_count - 1; c >= 0; --c) st.a[i * s2 + c] = st.a[i * s_count + c];
+        st.a[i * s2 + s_count] = st.b[i * n + l];
+      }
+      const Interval centre(st.r[l].mid());
+      st.symbols.push_back(st.r[l] - centre);
+      st.symbol_param.push_back(kRemainder);
+      st.r[l] = centre;
+    }
+    // Indices moved: this call's input symbols are the last of their input.
+    S = static_cast<int>(st.symbols.size());
+    symbol_dim.assign(S, -1);
+    for (int c = 0; c < S; ++c) {
+      const int code = st.symbol_param[c];
+      if (code >= 0) symbol_dim[c] = seeds.param[code];
+      if (is_input(code) && input_symbol[-1 - code] >= 0) input_symbol[-1 - code] = c;
+    }
+    for (int l = 0; l < m; ++l) {
+      if (input_symbol[l] >= 0) symbol_dim[input_symbol[l]] = seeds.input[l];
+    }
+    anew.resize(static_cast<std::size_t>(n) * S);
+  };
   Eigen::MatrixXd mid_mr(n, n), sorted(n, n), q(n, n);
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, n);
   std::vector<int> perm(n), order(n), cut;  // QR column order; states cut for the Jacobian
@@ -316,6 +368,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       tol[i] = std::max(options_.abs_tol, options_.rel_tol * st.box[i].width());
     }
     const bool thin_now = thin_step(boxh);
+    if (options_.remainder_symbol_steps > 0 && !thin_now) symbolise_remainder();
     const int K = thin_now ? options_.thin_order : options_.order;
     // Point-like sets keep the mean-value form (rounding dominates there, and the interval
     // Jacobian of a point is tight); wider sets use the affine flow.
@@ -355,7 +408,11 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     auto& gh = ws_->grad_hull;
     ch.assign(static_cast<std::size_t>(n) * (K + 1), Interval::empty());
     gh.assign(static_cast<std::size_t>(n) * (KJ + 1) * G, Interval::empty());
-    const int NA = S + n;  // affine symbols: the S symbols, then the n remainder components
+    // Affine symbols: the S symbols, then the n remainder components (none while r is a point,
+    // as after symbolise_remainder(): their columns would be zero).
+    const bool r_point =
+        std::all_of(st.r.begin(), st.r.end(), [](const Interval& x) { return x.is_point(); });
+    const int NA = r_point ? S : S + n;
     if (affine) {
       // The set as affine forms over normalised symbols: symbol c is sigma_c = m_c + rho_c e_c,
       // remainder component l is r_l = m_l + rho_l e_{S+l}; y = yhat + A sigma + B r.
@@ -380,7 +437,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
           const Interval b(st.b[i * n + l]);
           centre += b * st.r[l].mid();
           const Interval coef = b * Interval(st.r[l].rad());
-          ay[i].l[S + l] = coef.mid();
+          if (!r_point) ay[i].l[S + l] = coef.mid();
           err = internal::add_up(err, coef.rad());
         }
         ay[i].c = centre.mid();
@@ -605,7 +662,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
           ei += (exact - ac) * (sym - sym.mid()) - Interval(ac) * sym.mid();
         }
         for (int l = 0; l < n; ++l) {
-          const double ml = f.l[S + l];
+          const double ml = r_point ? 0.0 : f.l[S + l];
           spread = internal::add_up(spread, std::fabs(ml));
           mr[i * n + l] = Interval(ml);
           mid_mr(i, l) = ml;

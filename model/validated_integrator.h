@@ -75,6 +75,12 @@ struct ValidatedIntegratorOptions {
   int max_steps = 200000;
   /// Input symbols older than this many control steps are folded into the remainder box.
   int max_input_symbols = 16;
+  /// Before each wide step, the remainder B r becomes n symbols of their own (B r = B m +
+  /// B (r - m) exactly, r then the point m = mid r), carried linearly from then on instead of
+  /// being wrapped into the QR basis step after step; those of the last
+  /// `remainder_symbol_steps` steps are kept, older ones folded back into r. 0: off. Each kept
+  /// step adds n symbols to the affine pass (B3i with 1: 1.04 -> 1.2 ms, w(y4) 11.0 -> 4.96).
+  int remainder_symbol_steps = 1;
   /// A box wider than this in any component counts as blown up.
   double blow_up_width = 1e8;
 
@@ -124,11 +130,14 @@ struct SetState {
   std::vector<double> center;     ///< yhat (n)
   std::vector<double> a;          ///< n x s, row-major: sensitivities to the symbols
   std::vector<Interval> symbols;  ///< s centred deviation boxes
-  std::vector<int> symbol_param;  ///< parameter index of each symbol, or -1 for an input
-  std::vector<double> b;          ///< n x n basis
-  std::vector<Interval> b_inv;    ///< n x n enclosure of b^-1
-  std::vector<Interval> r;        ///< n remainder box
-  std::vector<Interval> box;      ///< n: the enclosure (intersection of the forms)
+  /// Parameter index of each symbol, -1 - l for input l, kRemainderSymbol for a former part of
+  /// the remainder (Options::remainder_symbol_steps).
+  std::vector<int> symbol_param;
+  static constexpr int kRemainderSymbol = -(1 << 30);
+  std::vector<double> b;        ///< n x n basis
+  std::vector<Interval> b_inv;  ///< n x n enclosure of b^-1
+  std::vector<Interval> r;      ///< n remainder box
+  std::vector<Interval> box;    ///< n: the enclosure (intersection of the forms)
   int input_symbols = 0;
 };
 

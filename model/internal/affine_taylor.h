@@ -51,6 +51,7 @@ class AffineTaylorEvaluator {
   /// sum_{k=0}^{order} h^k y_state^[k] for the h of the interval `h` (Horner), into `out`.
   void polynomial(int state, int order, const Interval& h, Input& out) const;
   int symbols() const { return n_; }
+  int max_symbols() const { return max_symbols_; }
 
  private:
   AffineView view(int node, int k) const {

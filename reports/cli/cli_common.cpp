@@ -67,6 +67,10 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
       ->capture_default_str();
   app.add_option("--rel-tol", options.rel_tol, "Local error target relative to width")
       ->capture_default_str();
+  app.add_option("--remainder-symbols", options.remainder_symbol_steps,
+                 "Keep the remainder of the last this many wide steps as symbols of their own "
+                 "instead of wrapping it (0: off; each step adds one symbol per state)")
+      ->capture_default_str();
 }
 
 }  // namespace vnmpc::cli

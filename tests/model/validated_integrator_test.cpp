@@ -201,12 +201,16 @@ TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
   mixed.affine_max_error_share = 0.2;
   ValidatedIntegratorOptions mean_value_only;
   mean_value_only.affine = false;
+  ValidatedIntegratorOptions wrapped;  // the remainder wrapped into the QR basis on every step
+  wrapped.remainder_symbol_steps = 0;
+  ValidatedIntegratorOptions remainder_symbols;  // four steps' remainders kept, older folded
+  remainder_symbols.remainder_symbol_steps = 4;
   long trajectories = 0;
   for (const auto& c : cases) {
-    for (const auto* o : {&affine_only, &mixed, &mean_value_only})
+    for (const auto* o : {&affine_only, &mixed, &mean_value_only, &wrapped, &remainder_symbols})
       check_case(model, c, *o, trajectories);
   }
-  EXPECT_GE(trajectories, 3600);
+  EXPECT_GE(trajectories, 6000);
 }
 
 // A second model, defined here and nowhere in the library: the integrator takes it unchanged.
