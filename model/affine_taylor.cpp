@@ -346,20 +346,37 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
     case ExprOp::kDiv: {
       Form rc{&recip_c_[i], &recip_l_[static_cast<std::size_t>(i) * max_symbols_], &recip_r_[i]};
       if (k == 0) {
-        // 1 / b0 by linearisation at the centre: 1/x = 1/xc - X/xc^2 + X^2/xi^3.
         const AffineView b = view(nd.b, 0);
-        const double brad = rad(nd.b, 0);
         const Interval range = b.range();
         if (range.contains_zero()) {
           ok_ = false;
           return;
         }
-        const Interval xc(*b.c);
-        const Interval f0 = Interval(1.0) / xc;
-        const Interval f1 = -sqr(f0);
-        // X^2 / xi^3 with X^2 in [0, brad^2] and xi in the range (of one sign).
-        const Interval rem = Interval(0.0, sqr(Interval(brad)).hi()) / pow(range, 3);
-        linearised(b, f0, f1, rem, Interval(1.0) / range, rc, n);
+        // 1 / b0 by the min-max (Chebyshev) linearisation over the range. With u = |x| in
+        // [lo, hi] and sigma = sign x: 1/x = alpha x + sigma g(u), alpha ~ -1/(lo hi) (any
+        // double), g(u) = 1/u - alpha u convex, so g <= max(g(lo), g(hi)), and g >= 2 sqrt(-alpha)
+        // (AM-GM). Its error is about a third of the Lagrange remainder of the linearisation at
+        // the centre on wide ranges (range 0.6..1.4: 0.10 against 0.37 of 1/xc).
+        const double sigma = range.lo() > 0.0 ? 1.0 : -1.0;
+        const double lo = sigma > 0.0 ? range.lo() : -range.hi();
+        const double hi = sigma > 0.0 ? range.hi() : -range.lo();
+        const double alpha = -1.0 / (lo * hi);
+        const Interval whole = Interval(1.0) / range;
+        if (std::isfinite(alpha) && alpha < 0.0) {
+          const Interval a(alpha), ulo(lo), uhi(hi);
+          const Interval g_lo = Interval(1.0) / ulo - a * ulo;
+          const Interval g_hi = Interval(1.0) / uhi - a * uhi;
+          const double g_max = std::max(g_lo.hi(), g_hi.hi());
+          const double g_min = std::min((Interval(2.0) * sqrt(-a)).lo(), g_max);
+          const Interval g = Interval(g_min, g_max) * Interval(sigma);
+          linearised(b, a * Interval(*b.c) + g, a, Interval(0.0), whole, rc, n);
+        } else {
+          // Linearisation at the centre: 1/x = 1/xc - X/xc^2 + X^2/xi^3, X^2 in [0, brad^2].
+          const double brad = rad(nd.b, 0);
+          const Interval f0 = Interval(1.0) / Interval(*b.c);
+          const Interval rem = Interval(0.0, sqr(Interval(brad)).hi()) / pow(range, 3);
+          linearised(b, f0, -sqr(f0), rem, whole, rc, n);
+        }
       }
       const AffineView recip{rc.c, rc.l, rc.r, n};
       const double recip_rad = radius_of(rc.l, *rc.r, n);
