@@ -524,7 +524,24 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       }
     };
     if (affine) {
-      choose_step([&](int i, int k) { return std::fabs(*ws_->affine.coef(i, k).c); });
+      auto affine_centre = [&](int i, int k) { return std::fabs(*ws_->affine.coef(i, k).c); };
+      choose_step(affine_centre);
+      // The tolerance is relative to the width the set will have: where the step itself makes
+      // most of it (a point set under a wide input, as at the start of each NMPC prediction),
+      // estimate it to first order, w + 2 h rad(y'), and choose again (h grows each round).
+      for (int round = 0; round < 3; ++round) {
+        bool grew = false;
+        for (int i = 0; i < n; ++i) {
+          const double ahead = options_.rel_tol *
+                               (st.box[i].width() + 2.0 * h * ws_->affine.coef(i, 1).range().rad());
+          if (ahead > 2.0 * tol[i]) {
+            tol[i] = ahead;
+            grew = true;
+          }
+        }
+        if (!grew) break;
+        choose_step(affine_centre);
+      }
     } else {
       if (!have_centre) {  // the affine pass failed
         centre_pass();

@@ -32,7 +32,7 @@ namespace vnmpc {
 
 struct ValidatedIntegratorOptions {
   /// Taylor order K (2..40).
-  int order = 18;
+  int order = 15;
   /// Taylor order for point-like steps (the set, the parameter box and the input box all
   /// narrower than jacobian_split_width, relative for parameters): there rounding, not
   /// overestimation, makes the width, and the longer steps of a higher order round less.
