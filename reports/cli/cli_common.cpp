@@ -67,6 +67,10 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
       ->capture_default_str();
   app.add_option("--rel-tol", options.rel_tol, "Local error target relative to width")
       ->capture_default_str();
+  app.add_option("--max-step", options.max_step,
+                 "Largest step (s); smaller steps carry wide sets further (B4: 0.1 -> 0.001 s "
+                 "reaches 0.060 s instead of 0.0505 s)")
+      ->capture_default_str();
   app.add_option("--remainder-symbols", options.remainder_symbol_steps,
                  "Keep the remainder of the last this many wide steps as symbols of their own "
                  "instead of wrapping it (0: off; each step adds one symbol per state)")
