@@ -171,6 +171,8 @@ Interval& component(BenchmarkProblem& p, Dim d) {
   return p.inputs[0][d.index];
 }
 
+}  // namespace
+
 void hull_into(std::vector<Interval>& acc, const std::vector<Interval>& x) {
   if (acc.empty()) {
     acc = x;
@@ -178,8 +180,6 @@ void hull_into(std::vector<Interval>& acc, const std::vector<Interval>& x) {
   }
   for (std::size_t i = 0; i < acc.size(); ++i) acc[i] = hull(acc[i], x[i]);
 }
-
-}  // namespace
 
 PartitionedRun run_partitioned(const BenchmarkProblem& problem, const OdeModel& model,
                                const ValidatedIntegratorOptions& options,

@@ -43,6 +43,9 @@ BenchmarkRun run_benchmark(const BenchmarkProblem& problem, const OdeModel& mode
 BenchmarkRun run_benchmark(const BenchmarkProblem& problem, ValidatedIntegrator& integrator,
                            bool keep_tube = false);
 
+/// acc = the componentwise hull of acc and x (acc = x if acc is empty).
+void hull_into(std::vector<Interval>& acc, const std::vector<Interval>& x);
+
 struct PartitionOptions {
   /// At most this many pieces are integrated in all (failed ones included).
   int max_pieces = 4096;

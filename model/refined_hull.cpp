@@ -289,23 +289,16 @@ RefinedRun Refiner::run() {
       h.summary.t_reached = s.t_reached;
     }
     reports = std::min(reports, piece.run.at_report.size());
-    if (h.end.empty()) {
-      h.end = piece.run.end;
-    } else {
-      for (std::size_t i = 0; i < n_; ++i) h.end[i] = hull(h.end[i], piece.run.end[i]);
-    }
+    hull_into(h.end, piece.run.end);
   }
   if (!h.summary.ok()) {
     h.summary.message = std::to_string(pieces_.size()) + " pieces after " +
                         std::to_string(integrations_) + " integrations, some not completed (" +
                         h.summary.message + ")";
   }
-  h.at_report.assign(reports, std::vector<Interval>(n_, Interval::empty()));
+  h.at_report.assign(reports, {});
   for (const auto& piece : pieces_) {
-    for (std::size_t j = 0; j < reports; ++j) {
-      for (std::size_t i = 0; i < n_; ++i)
-        h.at_report[j][i] = hull(h.at_report[j][i], piece.run.at_report[j][i]);
-    }
+    for (std::size_t j = 0; j < reports; ++j) hull_into(h.at_report[j], piece.run.at_report[j]);
   }
   out.sampled_end = sampled_.back();
   out.sampled_at_report.assign(sampled_.begin(), sampled_.end() - 1);

@@ -275,20 +275,25 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   seeds.input.assign(m, -1);
   std::iota(seeds.state.begin(), seeds.state.end(), 0);
   int G = n;
-  std::vector<int> symbol_dim(S, -1);  // gradient direction of each symbol, if current
-  for (int c = 0; c < S; ++c) {
-    const int code = st.symbol_param[c];
-    if (code >= 0) {
-      seeds.param[code] = G;
-      symbol_dim[c] = G++;
-    }
+  for (int code : st.symbol_param) {
+    if (code >= 0) seeds.param[code] = G++;
   }
   for (int l = 0; l < m; ++l) {
-    if (input_symbol[l] >= 0) {
-      seeds.input[l] = G;
-      symbol_dim[input_symbol[l]] = G++;
-    }
+    if (input_symbol[l] >= 0) seeds.input[l] = G++;
   }
+  // The gradient direction of each symbol, if current (parameters, this call's inputs); -1 for
+  // older inputs and remainder symbols.
+  std::vector<int> symbol_dim;
+  auto map_symbol_dims = [&] {
+    symbol_dim.assign(S, -1);
+    for (int c = 0; c < S; ++c) {
+      if (st.symbol_param[c] >= 0) symbol_dim[c] = seeds.param[st.symbol_param[c]];
+    }
+    for (int l = 0; l < m; ++l) {
+      if (input_symbol[l] >= 0) symbol_dim[input_symbol[l]] = seeds.input[l];
+    }
+  };
+  map_symbol_dims();
 
   std::vector<Interval> yc(n), boxh(n), ytilde(n), next(n), z(n), phi(n), e(n);
   std::vector<Interval> jy(static_cast<std::size_t>(n) * n), mr(static_cast<std::size_t>(n) * n),
@@ -328,15 +333,11 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     // Indices moved: this call's input symbols are the last of their input.
     S = static_cast<int>(st.symbols.size());
-    symbol_dim.assign(S, -1);
     for (int c = 0; c < S; ++c) {
       const int code = st.symbol_param[c];
-      if (code >= 0) symbol_dim[c] = seeds.param[code];
       if (is_input(code) && input_symbol[-1 - code] >= 0) input_symbol[-1 - code] = c;
     }
-    for (int l = 0; l < m; ++l) {
-      if (input_symbol[l] >= 0) symbol_dim[input_symbol[l]] = seeds.input[l];
-    }
+    map_symbol_dims();
     anew.resize(static_cast<std::size_t>(n) * S);
   };
   Eigen::MatrixXd mid_mr(n, n), sorted(n, n), q(n, n);
@@ -757,7 +758,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     std::iota(perm.begin(), perm.end(), 0);
     for (int l = 0; l < n; ++l) {
       double norm2 = 0.0;
-      for (int i = 0; i < n; ++i) norm2 += std::pow(mid_mr(i, l) / scale[i], 2);
+      for (int i = 0; i < n; ++i) {
+        const double x = mid_mr(i, l) / scale[i];
+        norm2 += x * x;
+      }
       weight[l] = std::sqrt(norm2) * r_in[l].width();
     }
     std::stable_sort(perm.begin(), perm.end(), [&](int x, int y) { return weight[x] > weight[y]; });
