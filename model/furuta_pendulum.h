@@ -45,16 +45,20 @@ struct FurutaPendulumDynamics {
     r[1] = mu1 * s * c * (y[kArmSpeed] * y[kArmSpeed]) + gamma2 - p[kMug] * s;
   }
 
-  /// dy = f(y, u, p): M [dy2; dy4] = R solved by Cramer's rule with the one determinant Delta.
+  /// dy = f(y, u, p): M [dy2; dy4] = R by eliminating with the pivot m22 = mu4, which holds no
+  /// state: a = m12 / m22, dy2 = (R1 - a R2) / (m11 - a m12), dy4 = (R2 - m12 dy2) / m22. In
+  /// exact arithmetic this is Cramer's rule; in interval and affine arithmetic it names each
+  /// parameter fewer times than Cramer's (m22 R1 - m12 R2) / Delta, so its enclosures over wide
+  /// parameter boxes are tighter: B4's single integration reaches 0.068 s instead of 0.051 s.
   template <class T>
   static void rhs(const T* y, const T* u, const T* p, T* dy) {
     T m[3], r[2];
     mechanics(y, u, p, m, r);
-    const T delta = m[2] * m[0] - m[1] * m[1];
+    const T a = m[1] / m[2];
     dy[kArmAngle] = y[kArmSpeed];
-    dy[kArmSpeed] = (m[2] * r[0] - m[1] * r[1]) / delta;
+    dy[kArmSpeed] = (r[0] - a * r[1]) / (m[0] - a * m[1]);
     dy[kPendulumAngle] = y[kPendulumSpeed];
-    dy[kPendulumSpeed] = (m[0] * r[1] - m[1] * r[0]) / delta;
+    dy[kPendulumSpeed] = (r[1] - m[1] * dy[kArmSpeed]) / m[2];
   }
 
   /// The inverse dynamic model (SPEC §2): e = M [ddy1; ddy3] - R, zero on every true trajectory;
