@@ -47,9 +47,15 @@ struct Form {
 // slack is (T n + 5) 2u. A single product is the case j0 = j1 = k = 0.
 enum class Weights { kOne, kIndex, kSquare };  // w_j = 1; w_j = j; 2 (1 where j = k - j)
 
+//
+// Product symbols (SymbolPair): the bilinear part of a pair, sum_j w_j (x_s y_t + x_t y_s),
+// goes to z's coefficient of e_at; its magnitude P (a lower bound of it) comes off the radius,
+// where rad x rad y counted it, and its rounding (at most 2 T + 4 roundings per term, and the
+// final addition to the linear coefficient, whose own magnitude is below the al sum) goes to e.
 void convolve(const double* xc, const double* xl, const double* xr, const double* xd,
               const double* yc, const double* yl, const double* yr, const double* yd,
-              std::size_t stride, int j0, int j1, int k, Weights weights, int n, Form z) {
+              std::size_t stride, int j0, int j1, int k, Weights weights, int n,
+              const SymbolPair* pairs, int n_pairs, Form z) {
   auto weight = [&](int j) {
     switch (weights) {
       case Weights::kOne:
@@ -89,10 +95,29 @@ void convolve(const double* xc, const double* xl, const double* xr, const double
     dsum += ds;
     dabs += da;
   }
+  double pabs = 0.0;
+  for (int x = 0; x < n_pairs; ++x) {
+    const int s = pairs[x].s, u = pairs[x].t;
+    double acc = 0.0, aabs = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const int q = k - j;
+      const double w = weight(j);
+      const double* xj = xl + static_cast<std::size_t>(j) * stride;
+      const double* yq = yl + static_cast<std::size_t>(q) * stride;
+      const double p1 = (w * xj[s]) * yq[u];
+      const double p2 = (w * xj[u]) * yq[s];
+      acc += p1 + p2;
+      aabs += std::fabs(p1) + std::fabs(p2);
+    }
+    z.l[pairs[x].at] += acc;
+    pabs += aabs;
+  }
   const double half = 0.5 * dsum;
   c += half;
   ac += std::fabs(half);
   const double t = static_cast<double>(j1 - j0 + 1);
+  const double pair_slack = (2.0 * t + 2.0 * n_pairs + 8.0) * kU;
+  e += pair_slack * pabs + kU * al;
   const double slack = (t * n + 5.0) * kU;
   e += slack * (0.5 * dabs);
   const double reduction = (0.5 * dabs) * (1.0 - slack);
@@ -100,7 +125,7 @@ void convolve(const double* xc, const double* xl, const double* xr, const double
   const double gamma = (2.0 * t + 4.0) * kU;
   const double upper =
       inflate(e * (1.0 + (3.0 * t + 8.0) * kU) + gamma * (ac + al), 6.0) + (4.0 * t + 4.0) * kTiny;
-  const double cut = reduction * (1.0 - 4.0 * kU);
+  const double cut = (reduction + pabs * (1.0 - pair_slack)) * (1.0 - 4.0 * kU);
   *z.r = std::max(succ_bound(upper - cut), 0.0);
 }
 
@@ -207,17 +232,27 @@ void AffineTaylorEvaluator::set_input(int node, const Input& in) {
   const std::size_t at = slot(node, 0);
   c_[at] = in.c;
   r_[at] = in.r;
-  double* l = &l_[at * max_symbols_];
+  double* l = &l_[at * stride_];
   for (int s = 0; s < n_; ++s) l[s] = s < static_cast<int>(in.l.size()) ? in.l[s] : 0.0;
   rad_[at] = radius_of(l, in.r, n_);
 }
 
 bool AffineTaylorEvaluator::run(const std::vector<Input>& y0, const std::vector<Input>& u,
-                                const std::vector<Input>& p, int symbols, int order) {
+                                const std::vector<Input>& p, int symbols, int order,
+                                const std::vector<SymbolPair>& pairs) {
   if (order > max_order_ || symbols > max_symbols_) {
     throw std::invalid_argument("AffineTaylorEvaluator::run: order or symbols beyond capacity");
   }
+  for (const SymbolPair& q : pairs) {
+    if (q.s < 0 || q.t < 0 || q.at < 0 || q.s >= symbols || q.t >= symbols || q.at >= symbols ||
+        q.s == q.t) {
+      throw std::invalid_argument("AffineTaylorEvaluator::run: a symbol pair out of range");
+    }
+  }
   n_ = symbols;
+  stride_ = std::max(symbols, 1);
+  pairs_ = pairs.data();
+  n_pairs_ = static_cast<int>(pairs.size());
   ok_ = true;
   const auto& nodes = graph_.nodes();
   const int count = static_cast<int>(nodes.size());
@@ -229,7 +264,7 @@ bool AffineTaylorEvaluator::run(const std::vector<Input>& y0, const std::vector<
     for (int k = 1; k <= order; ++k) {
       const std::size_t at = slot(i, k);
       c_[at] = r_[at] = rad_[at] = 0.0;
-      std::fill_n(&l_[at * max_symbols_], n_, 0.0);
+      std::fill_n(&l_[at * stride_], n_, 0.0);
     }
   }
   for (int i = 0; i < count; ++i) {
@@ -239,7 +274,7 @@ bool AffineTaylorEvaluator::run(const std::vector<Input>& y0, const std::vector<
         const std::size_t at = slot(i, 0);
         c_[at] = nd.value.mid();
         r_[at] = nd.value.rad();
-        std::fill_n(&l_[at * max_symbols_], n_, 0.0);
+        std::fill_n(&l_[at * stride_], n_, 0.0);
         rad_[at] = r_[at];
         break;
       }
@@ -265,7 +300,7 @@ bool AffineTaylorEvaluator::run(const std::vector<Input>& y0, const std::vector<
         const int fn = graph_.outputs()[s];
         const AffineView f = view(fn, k - 1);
         const std::size_t at = slot(sn, k);
-        Form z{&c_[at], &l_[at * max_symbols_], &r_[at]};
+        Form z{&c_[at], &l_[at * stride_], &r_[at]};
         if (k == 1) {
           *z.c = *f.c;
           std::copy_n(f.l, n_, z.l);
@@ -298,24 +333,26 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
   const int n = n_;
   auto form = [&](int node, int order) {
     const std::size_t at = slot(node, order);
-    return Form{&c_[at], &l_[at * max_symbols_], &r_[at]};
+    return Form{&c_[at], &l_[at * stride_], &r_[at]};
   };
   auto rad = [&](int node, int order) { return rad_[slot(node, order)]; };
   auto finish = [&](int node, int order) {
     const std::size_t at = slot(node, order);
     if (!std::isfinite(c_[at]) || !std::isfinite(r_[at])) ok_ = false;
-    rad_[at] = radius_of(&l_[at * max_symbols_], r_[at], n);
+    rad_[at] = radius_of(&l_[at * stride_], r_[at], n);
     if (!std::isfinite(rad_[at])) ok_ = false;
   };
   // sum_{j=j0}^{j1} w_j x_j y_{k-j} into z (the Weights say which w_j).
   auto conv_into = [&](int xa, int yb, int j0, int j1, Weights weights, Form z) {
     const std::size_t xs = slot(xa, 0), ys = slot(yb, 0);
-    convolve(&c_[xs], &l_[xs * max_symbols_], &r_[xs], &rad_[xs], &c_[ys], &l_[ys * max_symbols_],
-             &r_[ys], &rad_[ys], static_cast<std::size_t>(max_symbols_), j0, j1, k, weights, n, z);
+    convolve(&c_[xs], &l_[xs * stride_], &r_[xs], &rad_[xs], &c_[ys], &l_[ys * stride_], &r_[ys],
+             &rad_[ys], static_cast<std::size_t>(stride_), j0, j1, k, weights, n, pairs_, n_pairs_,
+             z);
   };
   auto product_into = [&](const AffineView& x, double xrad, const AffineView& y, double yrad,
                           Form z) {  // x, y must not alias z (callers use scratch forms)
-    convolve(x.c, x.l, x.r, &xrad, y.c, y.l, y.r, &yrad, 0, 0, 0, 0, Weights::kOne, n, z);
+    convolve(x.c, x.l, x.r, &xrad, y.c, y.l, y.r, &yrad, 0, 0, 0, 0, Weights::kOne, n, pairs_,
+             n_pairs_, z);
   };
   Form z = form(i, k);
   switch (nd.op) {
@@ -344,7 +381,7 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
       conv_into(nd.a, nd.a, 0, k / 2, Weights::kSquare, z);
       break;
     case ExprOp::kDiv: {
-      Form rc{&recip_c_[i], &recip_l_[static_cast<std::size_t>(i) * max_symbols_], &recip_r_[i]};
+      Form rc{&recip_c_[i], &recip_l_[static_cast<std::size_t>(i) * stride_], &recip_r_[i]};
       if (k == 0) {
         const AffineView b = view(nd.b, 0);
         const Interval range = b.range();

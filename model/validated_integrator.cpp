@@ -85,6 +85,7 @@ struct ValidatedIntegrator::Workspace {
   std::vector<Interval> coef_hull, grad_hull,
       coef_mv;  // states x (K+1) [x G]: the set's coefficients
   TaylorEvaluator::Seeds seeds;
+  std::vector<internal::SymbolPair> pairs;  // the product symbols of the affine pass
 };
 
 namespace {
@@ -108,8 +109,14 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
     throw std::invalid_argument("ValidatedIntegratorOptions: " + why);
   }
   const int max_grad = model.n_states() + model.n_params() + model.n_inputs();
-  const int max_symbols = model.n_params() + (options_.max_input_symbols + 1) * model.n_inputs() +
-                          (options_.remainder_symbol_steps + 1) * model.n_states();
+  const int np = model.n_params();
+  const int input_symbols = (options_.max_input_symbols + 1) * model.n_inputs();
+  const int products = options_.product_symbols
+                           ? np * (np - 1) / 2 + np * input_symbols +
+                                 np * (options_.remainder_symbol_steps + 1) * model.n_states()
+                           : 0;
+  const int max_symbols =
+      np + input_symbols + products + (options_.remainder_symbol_steps + 1) * model.n_states();
   ws_ = std::make_unique<Workspace>(model, std::max(options_.order, options_.thin_order), max_grad,
                                     max_symbols);
   // States that f depends on (cutting the others cannot tighten anything).
@@ -156,6 +163,8 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
     if (params[j].is_point()) continue;
     s.symbols.push_back(params[j] - params[j].mid());
     s.symbol_param.push_back(j);
+    s.symbol_id.push_back(s.next_symbol_id++);
+    s.symbol_factors.push_back({-1, -1});
   }
   s.a.assign(static_cast<std::size_t>(n) * s.symbols.size(), 0.0);
   return s;
@@ -235,6 +244,29 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     st.a.resize(static_cast<std::size_t>(n) * (s_count - 1));
     st.symbols.erase(st.symbols.begin() + c);
     st.symbol_param.erase(st.symbol_param.begin() + c);
+    st.symbol_id.erase(st.symbol_id.begin() + c);
+    st.symbol_factors.erase(st.symbol_factors.begin() + c);
+  };
+  // Appends a symbol with zero sensitivities (the state does not depend on it yet).
+  auto push_symbol = [&](const Interval& value, int code, std::array<int, 2> factors) {
+    const int s_count = static_cast<int>(st.symbols.size());
+    const int s2 = s_count + 1;
+    st.a.resize(static_cast<std::size_t>(st.center.size()) * s2);
+    for (int i = n - 1; i >= 0; --i) {  // widen the rows in place, from the back
+      for (int c = s_count - 1; c >= 0; --c) st.a[i * s2 + c] = st.a[i * s_count + c];
+      st.a[i * s2 + s_count] = 0.0;
+    }
+    st.symbols.push_back(value);
+    st.symbol_param.push_back(code);
+    st.symbol_id.push_back(st.next_symbol_id++);
+    st.symbol_factors.push_back(factors);
+    return s_count;
+  };
+  // Folds the product symbols that have the symbol named `id` as a factor.
+  auto fold_products_of = [&](int id) {
+    for (int c = static_cast<int>(st.symbols.size()) - 1; c >= 0; --c) {
+      if (st.symbol_factors[c][0] == id || st.symbol_factors[c][1] == id) fold_symbol(c);
+    }
   };
   auto first_symbol = [&](auto&& kind) {
     for (int c = 0; c < static_cast<int>(st.symbols.size()); ++c)
@@ -242,7 +274,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     return -1;
   };
   constexpr int kRemainder = SetState::kRemainderSymbol;
-  auto is_input = [](int code) { return code < 0 && code != kRemainder; };
+  auto is_input = [m](int code) { return code < 0 && code >= -m; };
   auto is_remainder = [](int code) { return code == kRemainder; };
   std::vector<int> input_symbol(m, -1);
   for (int l = 0; l < m; ++l) {
@@ -251,19 +283,13 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     if (st.input_symbols >= options_.max_input_symbols) {
       const int oldest = first_symbol(is_input);
       if (oldest >= 0) {
+        const int id = st.symbol_id[oldest];
         fold_symbol(oldest);
+        fold_products_of(id);
         --st.input_symbols;
       }
     }
-    const int s_count = static_cast<int>(st.symbols.size());
-    std::vector<double> a2(static_cast<std::size_t>(n) * (s_count + 1), 0.0);
-    for (int i = 0; i < n; ++i) {
-      for (int c = 0; c < s_count; ++c) a2[i * (s_count + 1) + c] = st.a[i * s_count + c];
-    }
-    st.a = std::move(a2);
-    st.symbols.push_back(input[l] - input[l].mid());
-    st.symbol_param.push_back(-1 - l);
-    input_symbol[l] = s_count;
+    input_symbol[l] = push_symbol(input[l] - input[l].mid(), -1 - l, {-1, -1});
     ++st.input_symbols;
   }
   int S = static_cast<int>(st.symbols.size());
@@ -314,7 +340,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     int count = 0;
     for (int code : st.symbol_param) count += is_remainder(code);
     while (count > 0 && count + n > options_.remainder_symbol_steps * n) {
-      fold_symbol(first_symbol(is_remainder));
+      const int oldest = first_symbol(is_remainder);
+      const int id = st.symbol_id[oldest];
+      fold_symbol(oldest);
+      fold_products_of(id);
       --count;
     }
     for (int l = 0; l < n; ++l) {
@@ -329,6 +358,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       const Interval centre(st.r[l].mid());
       st.symbols.push_back(st.r[l] - centre);
       st.symbol_param.push_back(kRemainder);
+      st.symbol_id.push_back(st.next_symbol_id++);
+      st.symbol_factors.push_back({-1, -1});
       st.r[l] = centre;
     }
     // Indices moved: this call's input symbols are the last of their input.
@@ -337,6 +368,41 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       const int code = st.symbol_param[c];
       if (is_input(code) && input_symbol[-1 - code] >= 0) input_symbol[-1 - code] = c;
     }
+    map_symbol_dims();
+    anew.resize(static_cast<std::size_t>(n) * S);
+  };
+  // Product symbols (Options::product_symbols): one for each pair of uncertain parameters and
+  // each uncertain parameter with each input symbol; then the pair list for the affine pass.
+  auto& pairs = ws_->pairs;
+  pairs.reserve(max_symbols);
+  auto ensure_products = [&] {
+    // Symbols are appended with increasing names and folded in place, so st.symbol_id is
+    // sorted; symbols named from st.products_upto on are those new since the last call.
+    auto find = [&](int id) {
+      const auto it = std::lower_bound(st.symbol_id.begin(), st.symbol_id.end(), id);
+      return it != st.symbol_id.end() && *it == id ? static_cast<int>(it - st.symbol_id.begin())
+                                                   : -1;
+    };
+    const int s_count = static_cast<int>(st.symbols.size());
+    for (int y = 0; y < s_count; ++y) {
+      const int code = st.symbol_param[y];
+      if (st.symbol_id[y] < st.products_upto || !(st.symbols[y].rad() > 0.0)) continue;
+      if (!(code >= 0 || is_input(code) || is_remainder(code))) continue;
+      for (int x = 0; x < s_count; ++x) {
+        if (st.symbol_param[x] < 0 || !(st.symbols[x].rad() > 0.0)) continue;
+        if (code >= 0 && x >= y) continue;  // a parameter pair once
+        push_symbol(Interval(-1.0, 1.0), SetState::kProductSymbol,
+                    {st.symbol_id[x], st.symbol_id[y]});
+      }
+    }
+    st.products_upto = st.next_symbol_id;
+    pairs.clear();
+    for (int c = 0; c < static_cast<int>(st.symbols.size()); ++c) {
+      if (st.symbol_param[c] != SetState::kProductSymbol) continue;
+      const int s = find(st.symbol_factors[c][0]), t = find(st.symbol_factors[c][1]);
+      if (s >= 0 && t >= 0) pairs.push_back({s, t, c});
+    }
+    S = static_cast<int>(st.symbols.size());
     map_symbol_dims();
     anew.resize(static_cast<std::size_t>(n) * S);
   };
@@ -370,6 +436,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     const bool thin_now = thin_step(boxh);
     if (options_.remainder_symbol_steps > 0 && !thin_now) symbolise_remainder();
+    pairs.clear();
+    if (options_.product_symbols && !thin_now) ensure_products();
     const int K = thin_now ? options_.thin_order : options_.order;
     // Point-like sets keep the mean-value form (rounding dominates there, and the interval
     // Jacobian of a point is tight); wider sets use the affine flow.
@@ -472,7 +540,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       for (int l = 0; l < m; ++l) {
         if (input_symbol[l] >= 0) symbol(au[l], u_hat[l], input_symbol[l]);
       }
-      if (!ws_->affine.run(ay, au, ap, NA, K)) {
+      if (!ws_->affine.run(ay, au, ap, NA, K, pairs)) {
         // A denominator's affine range contains zero: this step uses the mean-value form.
         affine = false;
         ++summary.mean_value_steps;

@@ -21,6 +21,7 @@
 // its end time. When a step cannot be validated the integrator stops with a status, the time
 // reached and the tube so far; it never returns an unproved box.
 
+#include <array>
 #include <chrono>
 #include <string>
 #include <vector>
@@ -81,6 +82,13 @@ struct ValidatedIntegratorOptions {
   /// `remainder_symbol_steps` steps are kept, older ones folded back into r. 0: off. Each kept
   /// step adds n symbols to the affine pass (B3i with 1: 1.04 -> 1.2 ms, w(y4) 11.0 -> 4.96).
   int remainder_symbol_steps = 1;
+  /// Product symbols (second order in the uncertain parameters): on wide steps every pair of
+  /// uncertain parameters, and every uncertain parameter with every input and remainder symbol,
+  /// gets a symbol e_st = e_s e_t of its own, on which the affine pass carries the bilinear terms
+  /// of products (see internal::SymbolPair) instead of bounding them afresh at every operation.
+  /// A product symbol is folded into r with its input or remainder factor. No effect with point
+  /// parameters.
+  bool product_symbols = true;
   /// A box wider than this in any component counts as blown up.
   double blow_up_width = 1e8;
 
@@ -131,9 +139,17 @@ struct SetState {
   std::vector<double> a;          ///< n x s, row-major: sensitivities to the symbols
   std::vector<Interval> symbols;  ///< s centred deviation boxes
   /// Parameter index of each symbol, -1 - l for input l, kRemainderSymbol for a former part of
-  /// the remainder (Options::remainder_symbol_steps).
+  /// the remainder (Options::remainder_symbol_steps), kProductSymbol for the product of two
+  /// symbols (Options::product_symbols).
   std::vector<int> symbol_param;
   static constexpr int kRemainderSymbol = -(1 << 30);
+  static constexpr int kProductSymbol = -(1 << 30) + 1;
+  /// A name of each symbol that stays the same while the symbol lives (indices shift as older
+  /// symbols are folded), and for a product symbol the names of its two factors (-1 otherwise).
+  std::vector<int> symbol_id;
+  std::vector<std::array<int, 2>> symbol_factors;
+  int next_symbol_id = 0;
+  int products_upto = 0;        ///< symbols named below this have their product symbols
   std::vector<double> b;        ///< n x n basis
   std::vector<Interval> b_inv;  ///< n x n enclosure of b^-1
   std::vector<Interval> r;      ///< n remainder box

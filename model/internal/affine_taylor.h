@@ -19,6 +19,17 @@
 
 namespace vnmpc::internal {
 
+/// A symbol that stands for the product of two others: e_at = e_s e_t (s != t). Products of
+/// forms put the bilinear part x_s y_t + x_t y_s of such pairs on e_at instead of into r, so a
+/// quadratic dependence (an uncertain parameter times an uncertain input, two parameters) is
+/// carried, as in a second-order Taylor model, rather than bounded afresh at every operation.
+/// Sound whatever the caller does with e_at later: e_s e_t lies in [-1, 1].
+struct SymbolPair {
+  int s;
+  int t;
+  int at;
+};
+
 /// One affine form over `n` symbols, as a view into the evaluator's storage.
 struct AffineView {
   const double* c;  ///< centre
@@ -42,9 +53,10 @@ class AffineTaylorEvaluator {
 
   /// Coefficients y^[0..order] for states, inputs and parameters given as affine forms over
   /// `symbols` symbols (each of y0/u/p has graph.states()/inputs()/params() entries).
+  /// `pairs` (may be empty) names the product symbols (each index < symbols, s != t).
   /// Returns false if a reciprocal's range contains zero (no enclosure).
   bool run(const std::vector<Input>& y0, const std::vector<Input>& u, const std::vector<Input>& p,
-           int symbols, int order);
+           int symbols, int order, const std::vector<SymbolPair>& pairs = {});
 
   AffineView coef(int state, int k) const { return view(state_node_[state], k); }
 
@@ -56,7 +68,7 @@ class AffineTaylorEvaluator {
  private:
   AffineView view(int node, int k) const {
     const std::size_t at = slot(node, k);
-    return {&c_[at], &l_[at * max_symbols_], &r_[at], n_};
+    return {&c_[at], &l_[at * stride_], &r_[at], n_};
   }
   std::size_t slot(int node, int k) const {
     return static_cast<std::size_t>(node) * (max_order_ + 1) + static_cast<std::size_t>(k);
@@ -67,7 +79,10 @@ class AffineTaylorEvaluator {
   const ExprGraph& graph_;
   int max_order_;
   int max_symbols_;
+  std::size_t stride_ = 1;  // linear coefficients per form in this run (symbols, at least 1)
   int n_ = 0;
+  const SymbolPair* pairs_ = nullptr;
+  int n_pairs_ = 0;
   std::vector<int> state_node_;
   std::vector<double> c_, l_, r_;
   std::vector<double> rad_;  // per slot: sum |l| + r, rounded up (the form's radius)

@@ -1,5 +1,6 @@
 // The affine Taylor evaluator against the interval one at sampled points: for every point e of
 // the symbol box, the point Taylor coefficients must lie in the affine forms evaluated at e.
+// With product symbols (internal::SymbolPair), e_at is set to e_s e_t at each sample.
 
 #include "model/internal/affine_taylor.h"
 
@@ -24,12 +25,20 @@ struct Scenario {
   double p_scale;  // parameter radius relative to the paper box radius
 };
 
-void check(const Scenario& sc, int order, int samples) {
+void check(const Scenario& sc, int order, int samples, bool with_pairs = false) {
   FurutaPendulum model;
   const ParameterSet paper = paper_parameters();
   const int n = model.n_states(), np = model.n_params();
-  // Symbols: one per state, one for the input, one per parameter.
-  const int N = n + 1 + np;
+  // Symbols: one per state, one for the input, one per parameter; with pairs, then one product
+  // symbol for each parameter with each other symbol.
+  const int base = n + 1 + np;
+  std::vector<internal::SymbolPair> pairs;
+  if (with_pairs) {
+    for (int j = n + 1; j < base; ++j) {
+      for (int c = 0; c < j; ++c) pairs.push_back({j, c, base + static_cast<int>(pairs.size())});
+    }
+  }
+  const int N = base + static_cast<int>(pairs.size());
   std::vector<AffineTaylorEvaluator::Input> y(n), u(1), p(np);
   for (int i = 0; i < n; ++i) {
     y[i].c = sc.y0[i];
@@ -45,7 +54,7 @@ void check(const Scenario& sc, int order, int samples) {
     p[j].l[n + 1 + j] = sc.p_scale * paper.values[j].rad();
   }
   AffineTaylorEvaluator affine(model.graph(), order, N);
-  ASSERT_TRUE(affine.run(y, u, p, N, order)) << sc.name;
+  ASSERT_TRUE(affine.run(y, u, p, N, order, pairs)) << sc.name;
   internal::TaylorEvaluator point(model.graph(), order, 0);
   internal::TaylorEvaluator boxed(model.graph(), order, 0);
   // The interval evaluator over the whole box, for the tightness figure.
@@ -65,15 +74,16 @@ void check(const Scenario& sc, int order, int samples) {
         if (wi > 0.0) worst = std::max(worst, wa / wi), best = std::min(best, wa / wi);
       }
     }
-    std::printf("[figure] %s: affine range width / interval width, orders 1..%d: %.3g .. %.3g\n",
-                sc.name, order, best, worst);
+    std::printf("[figure] %s%s: affine range width / interval width, orders 1..%d: %.3g .. %.3g\n",
+                sc.name, with_pairs ? " (product symbols)" : "", order, best, worst);
   }
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   int checked = 0;
   for (int s = 0; s < samples; ++s) {
     std::vector<double> e(N);
-    for (int c = 0; c < N; ++c) e[c] = s < 8 ? ((s >> (c % 3)) & 1 ? 1.0 : -1.0) : unit(rng);
+    for (int c = 0; c < base; ++c) e[c] = s < 8 ? ((s >> (c % 3)) & 1 ? 1.0 : -1.0) : unit(rng);
+    for (const auto& q : pairs) e[q.at] = e[q.s] * e[q.t];
     std::vector<Interval> yp(n), up(1), pp(np);
     for (int i = 0; i < n; ++i) yp[i] = Interval(y[i].c) + Interval(y[i].l[i]) * Interval(e[i]);
     up[0] = Interval(u[0].c) + Interval(u[0].l[n]) * Interval(e[n]);
@@ -98,11 +108,57 @@ void check(const Scenario& sc, int order, int samples) {
   EXPECT_GT(checked, 0);
 }
 
+// The evaluator's radius of dy2/dt over the wide box (order 1), with or without product symbols.
+double first_order_radius(bool with_pairs) {
+  FurutaPendulum model;
+  const ParameterSet paper = paper_parameters();
+  const int n = model.n_states(), np = model.n_params(), base = n + 1 + np;
+  std::vector<internal::SymbolPair> pairs;
+  if (with_pairs) {
+    for (int j = n + 1; j < base; ++j) {
+      for (int c = 0; c < j; ++c) pairs.push_back({j, c, base + static_cast<int>(pairs.size())});
+    }
+  }
+  const int N = base + static_cast<int>(pairs.size());
+  const double y0[] = {0.0, 0.5, 2.6, -1.0}, y_rad[] = {0.05, 0.3, 0.1, 0.5};
+  std::vector<AffineTaylorEvaluator::Input> y(n), u(1), p(np);
+  for (int i = 0; i < n; ++i) {
+    y[i] = {y0[i], std::vector<double>(N, 0.0), 0.0};
+    y[i].l[i] = y_rad[i];
+  }
+  u[0] = {0.0, std::vector<double>(N, 0.0), 0.0};
+  u[0].l[n] = 0.125;
+  for (int j = 0; j < np; ++j) {
+    p[j] = {paper.values[j].mid(), std::vector<double>(N, 0.0), 0.0};
+    p[j].l[n + 1 + j] = paper.values[j].rad();
+  }
+  AffineTaylorEvaluator affine(model.graph(), 2, N);
+  if (!affine.run(y, u, p, N, 2, pairs)) return -1.0;
+  return *affine.coef(1, 1).r;
+}
+
 TEST(AffineTaylor, PointCoefficientsLieInTheFormsAtTheirSymbols) {
   check({"near rest", {0.0, 0.0, 0.01, 0.0}, {1e-3, 1e-3, 1e-2, 1e-2}, 0.1, 0.1, 0.0}, 16, 400);
   check({"hanging -100 deg", {0.1, 0.3, -1.745, 0.5}, {1e-4, 1e-4, 1e-4, 1e-4}, 0.0, 0.0, 0.05}, 16,
         400);
   check({"wide", {0.0, 0.5, 2.6, -1.0}, {0.05, 0.3, 0.1, 0.5}, 0.0, 0.125, 1.0}, 12, 400);
+}
+
+TEST(AffineTaylor, ProductSymbolsHoldAtEveryPointOfTheirManifold) {
+  check({"near rest", {0.0, 0.0, 0.01, 0.0}, {1e-3, 1e-3, 1e-2, 1e-2}, 0.1, 0.1, 1.0}, 12, 300,
+        true);
+  check({"wide", {0.0, 0.5, 2.6, -1.0}, {0.05, 0.3, 0.1, 0.5}, 0.0, 0.125, 1.0}, 12, 400, true);
+}
+
+TEST(AffineTaylor, ProductSymbolsCarryWhatTheErrorRadiusHeld) {
+  // The bilinear parameter terms move from r to the product symbols: dy2/dt's error radius over
+  // the wide box must shrink markedly.
+  const double without = first_order_radius(false), with = first_order_radius(true);
+  std::printf("[figure] dy2/dt error radius over the wide box: %.4g without, %.4g with products\n",
+              without, with);
+  ASSERT_GT(without, 0.0);
+  ASSERT_GT(with, 0.0);
+  EXPECT_LT(with, 0.6 * without);
 }
 
 }  // namespace

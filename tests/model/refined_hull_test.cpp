@@ -69,8 +69,11 @@ TEST(RefinedHull, ConvergesOnB3AndContainsTheSamples) {
 }
 
 TEST(RefinedHull, CompletesB2WhereOneIntegrationFails) {
+  // Without product symbols one integration of B2 fails (with them it completes, below).
   FurutaPendulum model;
-  ValidatedIntegrator integrator(model);
+  ValidatedIntegratorOptions options;
+  options.product_symbols = false;
+  ValidatedIntegrator integrator(model, options);
   const auto& p = problem("B2");
   ASSERT_FALSE(run_benchmark(p, integrator).summary.ok());
   RefineOptions o;
@@ -81,6 +84,15 @@ TEST(RefinedHull, CompletesB2WhereOneIntegrationFails) {
   EXPECT_LE(r.integrations, 300);
   for (int i = 0; i < 4; ++i) EXPECT_TRUE(r.sampled_end[i].subset(r.hull.end[i])) << i;
   EXPECT_EQ(escapes(model, p, r.hull.end, 600), 0);
+}
+
+TEST(RefinedHull, OneIntegrationWithProductSymbolsCompletesB2) {
+  FurutaPendulum model;
+  ValidatedIntegrator integrator(model);
+  const auto& p = problem("B2");
+  const BenchmarkRun run = run_benchmark(p, integrator);
+  ASSERT_TRUE(run.summary.ok()) << run.summary.message;
+  EXPECT_EQ(escapes(model, p, run.end, 600), 0);
 }
 
 TEST(RefinedHull, ReportsWhereItStopsWhenTheBudgetRunsOut) {

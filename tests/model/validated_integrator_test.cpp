@@ -194,6 +194,13 @@ TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
        0.016,
        0.16,
        600},
+      {"B4-25%",
+       {z, z, hull(Interval(149.0) * deg, Interval(150.0) * deg), z},
+       scaled(boxes, 0.25),
+       std::vector<std::vector<Interval>>(10, {Interval(-0.125, 0.125)}),
+       0.016,
+       0.16,
+       400},
   };
   ValidatedIntegratorOptions affine_only;  // never restarted from the box
   affine_only.affine_box_reset = std::numeric_limits<double>::infinity();
@@ -205,12 +212,15 @@ TEST(ValidatedIntegrator, EachFlowFormIsSoundOnItsOwn) {
   wrapped.remainder_symbol_steps = 0;
   ValidatedIntegratorOptions remainder_symbols;  // four steps' remainders kept, older folded
   remainder_symbols.remainder_symbol_steps = 4;
+  ValidatedIntegratorOptions no_products;  // bilinear parameter terms bounded into r
+  no_products.product_symbols = false;
   long trajectories = 0;
   for (const auto& c : cases) {
-    for (const auto* o : {&affine_only, &mixed, &mean_value_only, &wrapped, &remainder_symbols})
+    for (const auto* o :
+         {&affine_only, &mixed, &mean_value_only, &wrapped, &remainder_symbols, &no_products})
       check_case(model, c, *o, trajectories);
   }
-  EXPECT_GE(trajectories, 6000);
+  EXPECT_GE(trajectories, 9000);
 }
 
 // A second model, defined here and nowhere in the library: the integrator takes it unchanged.
