@@ -179,8 +179,7 @@ RefinedRun Refiner::run() {
   while (true) {
     budget_left =
         integrations_ + 2 <= options_.max_integrations && elapsed() < options_.max_seconds;
-    // 1. A failed piece: bisect the earliest-failing one along the dimension that moves the
-    // state most (relative to each component's scale).
+    // 1. A failed piece: bisect the earliest-failing one.
     std::size_t failed = pieces_.size();
     for (std::size_t k = 0; k < pieces_.size(); ++k) {
       if (pieces_[k].run.summary.ok()) continue;
@@ -191,27 +190,41 @@ RefinedRun Refiner::run() {
     }
     if (failed < pieces_.size()) {
       if (!budget_left || dims_.empty()) break;
-      // The dimension that moves the state most at the time the piece failed (later inputs
-      // cannot matter there), relative to each component's sampled width at t_end.
+      // The dimension along which the state at the time the piece failed (later inputs cannot
+      // matter there) is most curved, relative to each component's sampled width at t_end: the
+      // second difference of the children's centres about the piece's centre. A failure comes
+      // from the nonlinear error, which bisecting a dimension cuts by the square of its share.
       Piece& piece = pieces_[failed];
       const double t_fail = piece.run.summary.t_reached;
-      std::size_t best = 0;
-      double best_score = -1.0;
+      const Samples mid = simulate(piece.problem, nullptr, 0.0, {t_fail});
+      std::size_t best_bend = 0, best_move = 0;
+      double bend_score = -1.0, move_score = -1.0;
       for (std::size_t d = 0; d < dims_.size(); ++d) {
         if (dims_[d].kind == Dim::kInput && dims_[d].segment * root_.dt >= t_fail) continue;
         const auto [left, right] = component(piece.problem, dims_[d]).bisect();
         const Samples lo = simulate(piece.problem, &dims_[d], left.mid(), {t_fail});
         const Samples hi = simulate(piece.problem, &dims_[d], right.mid(), {t_fail});
-        double score = 0.0;
+        double bend = 0.0, move = 0.0;
         for (std::size_t i = 0; i < n_; ++i) {
-          const double move = std::fabs(hi[0][i] - lo[0][i]);
-          if (std::isfinite(move)) score = std::max(score, move / scale(times_.size() - 1, i));
+          const double w = scale(times_.size() - 1, i);
+          const double b = std::fabs(hi[0][i] + lo[0][i] - 2.0 * mid[0][i]) / w;
+          const double m = std::fabs(hi[0][i] - lo[0][i]) / w;
+          if (std::isfinite(b)) bend = std::max(bend, b);
+          if (std::isfinite(m)) move = std::max(move, m);
         }
-        if (score > best_score) {
-          best_score = score;
-          best = d;
+        if (bend > bend_score) {
+          bend_score = bend;
+          best_bend = d;
+        }
+        if (move > move_score) {
+          move_score = move;
+          best_move = d;
         }
       }
+      // Where the state is nearly linear in every dimension (B2 over its 16 ms: the largest
+      // second difference below a thousandth of the largest first difference), the curvature
+      // says nothing: cut where the state moves most.
+      const std::size_t best = bend_score >= 1e-3 * move_score ? best_bend : best_move;
       split(failed, best);
       continue;
     }

@@ -6,11 +6,16 @@
 // errors, which grow with the square of the box; a box wide enough can fail outright. Here the
 // box is cut into pieces, each integrated on its own; the hull of the pieces' enclosures is the
 // enclosure (every solution comes from some piece). Pieces are cut where it pays:
-//   1. a piece that fails is bisected until its halves complete;
+//   1. a piece that fails is bisected until its halves complete, along the dimension in which
+//      the state is most curved where it failed (the second difference of point simulations at
+//      the children's centres about the piece's centre: the nonlinear error that made it fail
+//      falls with the square of the cut dimension's share; B4/r in 40 s reaches 0.139 s this
+//      way against 0.102 s cutting where the state moves most), or where the state moves most
+//      when it is nearly linear in every dimension there;
 //   2. then the piece that sets the worst bound of the hull (the one furthest beyond the sampled
-//      hull, see below) is bisected, until every bound is within `tolerance` or a budget is spent.
-// Each cut is along the dimension that moves the bound's component most, measured by two point
-// simulations per dimension at the children's centres. All point simulations are samples of the
+//      hull, see below) is bisected, until every bound is within `tolerance` or a budget is spent,
+//      along the dimension that moves that bound's component most (two point simulations per
+//      dimension at the children's centres). All point simulations are samples of the
 // reachable set, so their hull is an inner estimate: the true hull lies between the two.
 //
 // Guarantee: if summary.ok(), every solution of the problem is in `hull.end` at t_end and in
