@@ -68,13 +68,21 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
   app.add_option("--rel-tol", options.rel_tol, "Local error target relative to width")
       ->capture_default_str();
   app.add_option("--max-step", options.max_step,
-                 "Largest step (s); smaller steps carry wide sets further (B4: 0.1 -> 0.001 s "
-                 "reaches 0.060 s instead of 0.0505 s)")
+                 "Largest step (s); smaller steps carry wide sets further (B4: 0.1 -> 0.002 s "
+                 "reaches 0.095 s instead of 0.085 s)")
       ->capture_default_str();
   app.add_option("--remainder-symbols", options.remainder_symbol_steps,
                  "Keep the remainder of the last this many wide steps as symbols of their own "
                  "instead of wrapping it (0: off; each step adds one symbol per state)")
       ->capture_default_str();
+  app.add_option_function<std::string>(
+         "--product-symbols",
+         [&options](const std::string& v) { options.product_symbols = v == "on"; },
+         "Carry the bilinear terms of the uncertain parameters with each other, the inputs and "
+         "the remainder on symbols of their own (second order in the parameters; B4 reaches "
+         "0.085 s instead of 0.068 s, at 8x the time per integration)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->default_str(options.product_symbols ? "on" : "off");
 }
 
 }  // namespace vnmpc::cli
