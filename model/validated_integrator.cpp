@@ -251,7 +251,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   auto push_symbol = [&](const Interval& value, int code, std::array<int, 2> factors) {
     const int s_count = static_cast<int>(st.symbols.size());
     const int s2 = s_count + 1;
-    st.a.resize(static_cast<std::size_t>(st.center.size()) * s2);
+    st.a.resize(static_cast<std::size_t>(n) * s2);
     for (int i = n - 1; i >= 0; --i) {  // widen the rows in place, from the back
       for (int c = s_count - 1; c >= 0; --c) st.a[i * s2 + c] = st.a[i * s_count + c];
       st.a[i * s2 + s_count] = 0.0;
@@ -348,18 +348,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     for (int l = 0; l < n; ++l) {
       if (st.r[l].is_point()) continue;
-      const int s_count = static_cast<int>(st.symbols.size());
-      const int s2 = s_count + 1;
-      st.a.resize(static_cast<std::size_t>(n) * s2);
-      for (int i = n - 1; i >= 0; --i) {  // widen the rows in place, from the back
-        for (int c = s_count - 1; c >= 0; --c) st.a[i * s2 + c] = st.a[i * s_count + c];
-        st.a[i * s2 + s_count] = st.b[i * n + l];
-      }
       const Interval centre(st.r[l].mid());
-      st.symbols.push_back(st.r[l] - centre);
-      st.symbol_param.push_back(kRemainder);
-      st.symbol_id.push_back(st.next_symbol_id++);
-      st.symbol_factors.push_back({-1, -1});
+      const int c = push_symbol(st.r[l] - centre, kRemainder, {-1, -1});
+      const int s2 = c + 1;
+      for (int i = 0; i < n; ++i) st.a[i * s2 + c] = st.b[i * n + l];
       st.r[l] = centre;
     }
     // Indices moved: this call's input symbols are the last of their input.
@@ -372,7 +364,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     anew.resize(static_cast<std::size_t>(n) * S);
   };
   // Product symbols (Options::product_symbols): one for each pair of uncertain parameters and
-  // each uncertain parameter with each input symbol; then the pair list for the affine pass.
+  // each uncertain parameter with each input and remainder symbol; then the pair list for the
+  // affine pass.
   auto& pairs = ws_->pairs;
   pairs.reserve(max_symbols);
   auto ensure_products = [&] {
