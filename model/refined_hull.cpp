@@ -229,6 +229,10 @@ RefinedRun Refiner::run() {
       continue;
     }
     // 2. Every piece completed: find the hull bound furthest beyond the sampled one.
+    if (out.completed_seconds < 0.0) {
+      out.completed_seconds = elapsed();
+      out.completed_integrations = integrations_;
+    }
     double worst = 0.0;
     std::size_t worst_piece = 0, worst_o = 0, worst_i = 0;
     for (std::size_t o = 0; o < objectives; ++o) {

@@ -60,6 +60,10 @@ struct RefinedRun {
   double worst_excess = 0.0;
   /// Every bound within the tolerance.
   bool converged = false;
+  /// When every piece had first completed (seconds since the start, integrations so far), the
+  /// rest of the budget going to tightening; -1 if that never happened.
+  double completed_seconds = -1.0;
+  int completed_integrations = -1;
 };
 
 /// Refines `problem` with `integrator` (built once; its workspace serves every piece).

@@ -153,6 +153,10 @@ int run_bench(const BenchOptions& o) {
         j["integrations"] = refined.integrations;
         j["point_simulations"] = refined.point_simulations;
         j["converged"] = refined.converged;
+        if (refined.completed_seconds >= 0.0) {
+          j["completed_seconds"] = refined.completed_seconds;
+          j["completed_integrations"] = refined.completed_integrations;
+        }
         j["sampled_width"] = {{"y1", sw[0].width()},
                               {"y2", sw[1].width()},
                               {"y3", sw[2].width()},
@@ -178,10 +182,14 @@ int run_bench(const BenchOptions& o) {
       for (std::size_t i = 0; i < w.size(); ++i)
         vs_bound += (i ? ", " : "") + reports::fmt(w[i] / p.lower_bound[i], 3);
     }
-    rows.push_back({problem.name, completed ? "yes" : "no (" + run.summary.message + ")",
-                    reports::fmt(run.summary.t_reached, 4), reports::fmt(median * 1e3, 4),
-                    std::to_string(run.summary.steps), widths, y3_at.empty() ? "-" : y3_at,
-                    vs_bound, p.best, ratio});
+    std::string done = completed ? "yes" : "no (" + run.summary.message + ")";
+    if (completed && variant == Variant::kRefined && refined.completed_seconds >= 0.0) {
+      done += " (every piece completed after " + reports::fmt(refined.completed_seconds, 3) +
+              " s, " + std::to_string(refined.completed_integrations) + " integrations)";
+    }
+    rows.push_back({problem.name, done, reports::fmt(run.summary.t_reached, 4),
+                    reports::fmt(median * 1e3, 4), std::to_string(run.summary.steps), widths,
+                    y3_at.empty() ? "-" : y3_at, vs_bound, p.best, ratio});
   }
   if (!o.json) {
     std::cout << reports::markdown_table(

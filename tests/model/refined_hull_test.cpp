@@ -82,6 +82,9 @@ TEST(RefinedHull, CompletesB2WhereOneIntegrationFails) {
   const RefinedRun r = refine_hull(p, integrator, o);
   ASSERT_TRUE(r.hull.summary.ok()) << r.hull.summary.message;
   EXPECT_LE(r.integrations, 300);
+  EXPECT_GT(r.completed_integrations, 1);  // one integration fails, so it took cuts
+  EXPECT_LE(r.completed_integrations, r.integrations);
+  EXPECT_GE(r.completed_seconds, 0.0);
   for (int i = 0; i < 4; ++i) EXPECT_TRUE(r.sampled_end[i].subset(r.hull.end[i])) << i;
   EXPECT_EQ(escapes(model, p, r.hull.end, 600), 0);
 }
@@ -107,6 +110,8 @@ TEST(RefinedHull, ReportsWhereItStopsWhenTheBudgetRunsOut) {
   EXPECT_LE(r.integrations, 9);
   EXPECT_GT(r.hull.summary.t_reached, 0.0);
   EXPECT_NE(r.hull.summary.message.find("pieces"), std::string::npos);
+  EXPECT_LT(r.completed_seconds, 0.0);
+  EXPECT_EQ(r.completed_integrations, -1);
 }
 
 }  // namespace
