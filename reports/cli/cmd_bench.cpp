@@ -25,8 +25,14 @@ struct BenchOptions {
   double min_seconds = 1.0;
   int max_runs = 21;
   ValidatedIntegratorOptions integrator;
-  RefineOptions refine{0.05, 2000, 20.0};
+  bool max_step_given = false;
+  RefineOptions refine{0.05, 2000, 60.0};
 };
+
+// B4/r's largest step unless --max-step says otherwise: with 0.002 s instead of 0.1 s every
+// piece of B4 completes after about 540 integrations (28 s here); with 0.1 s, 12,000
+// integrations (400 s) reach only 0.145 s.
+constexpr double kB4RefinedMaxStep = 0.002;
 
 // The problems: SPEC §8's, then derived ones: B3/8 (the constant input cut into 8 pieces) and
 // B1/r, B2/r, B4/r (branch and bound over the uncertainty box until the hull is tight,
@@ -98,7 +104,10 @@ int run_bench(const BenchOptions& o) {
     // The integrator (its workspace) is built once per problem, as the NMPC does; the times are
     // of the solves. The construction is reported on its own.
     const auto setup_start = std::chrono::steady_clock::now();
-    ValidatedIntegrator integrator(model, o.integrator);
+    ValidatedIntegratorOptions integrator_options = o.integrator;
+    if (problem.name == "B4/r" && !o.max_step_given)
+      integrator_options.max_step = kB4RefinedMaxStep;
+    ValidatedIntegrator integrator(model, integrator_options);
     const double setup_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
     const Variant variant = variant_of(problem.name);
@@ -109,7 +118,7 @@ int run_bench(const BenchOptions& o) {
         po.initial_pieces = 8;
         po.max_pieces = 8;
         // The partition already cuts the input: one Jacobian piece per part is cheaper.
-        ValidatedIntegratorOptions split = o.integrator;
+        ValidatedIntegratorOptions split = integrator_options;
         split.jacobian_pieces = 1;
         run = run_partitioned(problem, model, split, po).hull;
       } else if (variant == Variant::kRefined) {
@@ -216,7 +225,8 @@ Subcommand add_bench(CLI::App& root) {
                   "B1/r, B2/r, B4/r: at most this many validated integrations")
       ->capture_default_str();
   app->add_option("--refine-seconds", o->refine.max_seconds,
-                  "B1/r, B2/r, B4/r: stop refining after this many seconds")
+                  "B1/r, B2/r, B4/r: stop refining after this many seconds (B4/r runs with "
+                  "--max-step 0.002 unless given)")
       ->capture_default_str();
   app->add_option(
          "--refine-tolerance", o->refine.tolerance,
@@ -227,8 +237,9 @@ Subcommand add_bench(CLI::App& root) {
   app->add_option("--jacobian-order", o->integrator.jacobian_order, "Order of the Jacobian part")
       ->capture_default_str();
   return {
-      app, [o] {
+      app, [o, app] {
         if (const std::string why = o->integrator.validate(); !why.empty()) throw UsageError(why);
+        o->max_step_given = app->count("--max-step") > 0;
         if (o->refine.max_integrations < 2 || !(o->refine.max_seconds > 0.0) ||
             !(o->refine.tolerance >= 0.0)) {
           throw UsageError(
