@@ -277,17 +277,28 @@ RefinedRun Refiner::run() {
     if (!budget_left || dims_.empty()) break;
     Piece& piece = pieces_[worst_piece];
     ensure_halves(piece);
-    std::size_t best = 0;
-    double best_move = -1.0;
+    // As for a failed piece: the dimension in which that bound's component is most curved (its
+    // excess over the sampled hull is the nonlinear error), or where it moves most if it is
+    // nearly linear in every dimension. B4/r after 60 s: w(y2) = 32.0 this way, 67.0 cutting
+    // where it moves most; B2/r converges either way (93 integrations against 43).
+    const Samples mid = simulate(piece.problem, nullptr, 0.0, {times_[worst_o]});
+    std::size_t best_bend = 0, best_move = 0;
+    double bend_score = -1.0, move_score = -1.0;
     for (std::size_t d = 0; d < dims_.size(); ++d) {
       const auto& [lo, hi] = piece.halves[d];
       const double move = std::fabs(hi[worst_o][worst_i] - lo[worst_o][worst_i]);
-      if (std::isfinite(move) && move > best_move) {
-        best_move = move;
-        best = d;
+      const double bend =
+          std::fabs(hi[worst_o][worst_i] + lo[worst_o][worst_i] - 2.0 * mid[0][worst_i]);
+      if (std::isfinite(move) && move > move_score) {
+        move_score = move;
+        best_move = d;
+      }
+      if (std::isfinite(bend) && bend > bend_score) {
+        bend_score = bend;
+        best_bend = d;
       }
     }
-    split(worst_piece, best);
+    split(worst_piece, bend_score >= 1e-3 * move_score ? best_bend : best_move);
   }
 
   // The hull of the pieces.

@@ -14,8 +14,8 @@
 //      when it is nearly linear in every dimension there;
 //   2. then the piece that sets the worst bound of the hull (the one furthest beyond the sampled
 //      hull, see below) is bisected, until every bound is within `tolerance` or a budget is spent,
-//      along the dimension that moves that bound's component most (two point simulations per
-//      dimension at the children's centres). All point simulations are samples of the
+//      by the same rule applied to that bound's component (the point simulations at the halves'
+//      centres are cached per piece). All point simulations are samples of the
 // reachable set, so their hull is an inner estimate: the true hull lies between the two.
 //
 // Guarantee: if summary.ok(), every solution of the problem is in `hull.end` at t_end and in
