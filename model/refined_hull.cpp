@@ -23,6 +23,10 @@ Interval& component(BenchmarkProblem& p, const Dim& d) {
   return p.inputs[d.segment][d.index];
 }
 
+// Below this ratio of the largest second difference to the largest first difference, the state
+// counts as nearly linear in every dimension and the curvature rule gives way to the movement.
+constexpr double kNearlyLinear = 1e-3;
+
 // States at each objective (the report times, then t_end).
 using Samples = std::vector<std::vector<double>>;
 
@@ -224,7 +228,7 @@ RefinedRun Refiner::run() {
       // Where the state is nearly linear in every dimension (B2 over its 16 ms: the largest
       // second difference below a thousandth of the largest first difference), the curvature
       // says nothing: cut where the state moves most.
-      const std::size_t best = bend_score >= 1e-3 * move_score ? best_bend : best_move;
+      const std::size_t best = bend_score >= kNearlyLinear * move_score ? best_bend : best_move;
       split(failed, best);
       continue;
     }
@@ -298,7 +302,7 @@ RefinedRun Refiner::run() {
         best_bend = d;
       }
     }
-    split(worst_piece, bend_score >= 1e-3 * move_score ? best_bend : best_move);
+    split(worst_piece, bend_score >= kNearlyLinear * move_score ? best_bend : best_move);
   }
 
   // The hull of the pieces.
