@@ -3,6 +3,7 @@ set(VNMPC_MODEL_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/interval.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/expression.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ode_model.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/graph_model.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/parameter_set.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/taylor_evaluator.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/affine_taylor.cpp

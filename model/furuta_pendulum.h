@@ -12,6 +12,10 @@
 namespace vnmpc {
 
 struct FurutaPendulumDynamics {
+  /// [lo.hi, hi.lo]: the largest interval inside every value the two enclosures allow.
+  static Interval inner(const Interval& lo, const Interval& hi) {
+    return Interval(lo.hi(), hi.lo());
+  }
   static constexpr const char* kName = "furuta-pendulum";
   enum State { kArmAngle, kArmSpeed, kPendulumAngle, kPendulumSpeed };
   enum Param { kMu1, kMu2, kMu3, kMu4, kMug, kFv1, kFv2 };
@@ -59,6 +63,24 @@ struct FurutaPendulumDynamics {
     dy[kArmSpeed] = (r[0] - a * r[1]) / (m[0] - a * m[1]);
     dy[kPendulumAngle] = y[kPendulumSpeed];
     dy[kPendulumSpeed] = (r[1] - m[1] * dy[kArmSpeed]) / m[2];
+  }
+
+  /// The paper's safety limits (§4.2): |y1| <= 2 pi, |y2| <= 52.4 rad/s, |y3| <= 2 pi,
+  /// |y4| <= 100 rad/s, rounded inward (a box proved inside them is inside the real limits).
+  static std::vector<Interval> state_limits() {
+    const Interval two_pi = Interval(2.0) * pi();
+    return {inner(-two_pi, two_pi), inner(-Interval::decimal("52.4"), Interval::decimal("52.4")),
+            inner(-two_pi, two_pi), inner(Interval(-100.0), Interval(100.0))};
+  }
+  /// The paper's torque limits, |tau| <= 8.05 N·m, rounded inward.
+  static std::vector<Interval> input_limits() {
+    return {inner(-Interval::decimal("8.05"), Interval::decimal("8.05"))};
+  }
+  /// The paper's reference: upright, y3 in [pi - 0.1, pi + 0.1] (rounded inward), arm and speeds
+  /// at 0.
+  static std::vector<Interval> upright_reference() {
+    const Interval tenth = Interval::decimal("0.1");
+    return {Interval(0.0), Interval(0.0), inner(pi() - tenth, pi() + tenth), Interval(0.0)};
   }
 
   /// The inverse dynamic model (SPEC §2): e = M [ddy1; ddy3] - R, zero on every true trajectory;

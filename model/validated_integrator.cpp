@@ -45,6 +45,8 @@ std::string to_string(IntegrationStatus status) {
       return "blow-up";
     case IntegrationStatus::kMaxSteps:
       return "max-steps";
+    case IntegrationStatus::kLeftRegion:
+      return "left-region";
   }
   return "?";
 }
@@ -198,7 +200,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::integrate(
 ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
                                                         const std::vector<Interval>& params,
                                                         const std::vector<Interval>& input,
-                                                        double t_end, Tube* tube) {
+                                                        double t_end, Tube* tube,
+                                                        const std::vector<Interval>* keep_inside) {
   const auto start = std::chrono::steady_clock::now();
   const int n = model_.n_states();
   const int m = model_.n_inputs();
@@ -206,6 +209,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   if (static_cast<int>(params.size()) != np || static_cast<int>(input.size()) != m) {
     throw std::invalid_argument("expected " + std::to_string(np) + " parameters and " +
                                 std::to_string(m) + " inputs");
+  }
+  if (keep_inside && static_cast<int>(keep_inside->size()) != n) {
+    throw std::invalid_argument("expected a region of " + std::to_string(n) + " components, got " +
+                                std::to_string(keep_inside->size()));
   }
   ValidatedIntegratorSummary summary;
   summary.t_reached = st.t;
@@ -921,7 +928,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
 
     // The box for all t in the step: Taylor polynomial in [0, h] over the set plus remainder.
     TubeStep step;
-    if (tube) {
+    if (tube || keep_inside) {
       step.t_lo = st.t;
       step.t_hi = t1;
       step.all.resize(n);
@@ -946,7 +953,12 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     st.box = next;
     ++summary.steps;
+    bool left = false;
+    if (keep_inside) {
+      for (int i = 0; i < n; ++i) left |= !step.all[i].subset((*keep_inside)[i]);
+    }
     if (tube) tube->steps.push_back(std::move(step));
+    if (left) return finish(IntegrationStatus::kLeftRegion, "a step's box left the region");
   }
   return finish(IntegrationStatus::kCompleted, {});
 }

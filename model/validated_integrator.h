@@ -101,6 +101,7 @@ enum class IntegrationStatus {
   kStepSizeUnderflow,  ///< no a-priori enclosure could be validated above min_step
   kBlowUp,             ///< the enclosure became unbounded or wider than blow_up_width
   kMaxSteps,           ///< max_steps reached
+  kLeftRegion,         ///< a step's box left the region given to advance() (keep_inside)
 };
 std::string to_string(IntegrationStatus status);
 
@@ -173,9 +174,13 @@ class ValidatedIntegrator {
   /// Advances `state` over [state.t, t_end] with the input in the box `input` (one value, unknown,
   /// constant over the interval, independent of earlier intervals). Appends steps to `tube` if
   /// not null. On failure `state` holds the last validated set.
+  /// `keep_inside` (n, may be null): stop with kLeftRegion as soon as a step's box for all t of
+  /// the step is not inside this region (that step is still appended to `tube`, and `state` is
+  /// its end set: sound, only not inside). A controller uses it to drop an unsafe branch early.
   ValidatedIntegratorSummary advance(SetState& state, const std::vector<Interval>& params,
                                      const std::vector<Interval>& input, double t_end,
-                                     Tube* tube = nullptr);
+                                     Tube* tube = nullptr,
+                                     const std::vector<Interval>* keep_inside = nullptr);
 
   /// Piecewise-constant input: inputs[j] holds on [t0 + j*dt, t0 + (j+1)*dt), up to t_end.
   ValidatedIntegratorSummary integrate(const std::vector<Interval>& y0,

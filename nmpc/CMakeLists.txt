@@ -1,4 +1,13 @@
-# Validated NMPC (branch and prune over input intervals, interval cost).
-add_library(vnmpc_nmpc INTERFACE)
+# Validated NMPC (branch and prune over input intervals, interval cost), the guaranteed observer,
+# the point-model baseline (NLopt) and the closed loop on a simulated plant.
+add_library(vnmpc_nmpc STATIC
+  nmpc_problem.cpp
+  point_prediction.cpp
+  baseline_nmpc.cpp
+  validated_nmpc.cpp
+  observer.cpp
+  closed_loop.cpp
+)
 add_library(vnmpc::nmpc ALIAS vnmpc_nmpc)
-target_link_libraries(vnmpc_nmpc INTERFACE vnmpc::model)
+target_include_directories(vnmpc_nmpc PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vnmpc_nmpc PUBLIC vnmpc::model Boost::boost NLopt::nlopt TBB::tbb)

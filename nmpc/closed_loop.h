@@ -1,0 +1,100 @@
+#pragma once
+// The receding-horizon loop on a simulated plant (SPEC §6): at each control instant the
+// validated NMPC computes an input from the observer's state box; the plant (point parameters,
+// integrated accurately, not validated: it plays the real system) runs one period under that
+// input; its encoders are read (quantised); the observer predicts and corrects. The controller
+// never sees the plant's state, only the readings.
+//
+// Because the truth is known here, the loop also checks the guarantees at every step: the
+// plant's trajectory inside the tube predicted for the applied input (at `checks_per_period`
+// times per period and at its end), its state inside the observer's box, and inside the NMPC's
+// proved tube over the first period. Any escape is a bug (or a plant outside the model).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "nmpc/observer.h"
+#include "nmpc/validated_nmpc.h"
+
+namespace vnmpc {
+
+/// The plant's dynamics dy = f(y, u) (its own parameters built in).
+using PlantDynamics = std::function<void(const double* y, const double* u, double* dy)>;
+
+/// The plant as a model with point parameters.
+PlantDynamics model_plant(const OdeModel& model, std::vector<double> params);
+
+struct EncoderModel {
+  /// Indices of the measured states and the size of one count of each (state units).
+  std::vector<int> measured;
+  std::vector<double> step;
+  /// The plant's counters floor: reading = floor(y / step) step. The observer takes the true
+  /// value within one full count either side of the reading (the sound default when the
+  /// convention is unknown), or within [reading, reading + step] when `floor_known`.
+  bool floor_known = false;
+  /// The reading of y, and the interval the observer gives it.
+  std::vector<double> read(const std::vector<double>& y) const;
+  std::vector<Interval> intervals(const std::vector<double>& readings) const;
+};
+
+struct ClosedLoopOptions {
+  double t_end = 0.3;
+  /// The initial box the controller is told (n) and the plant's true initial state inside it.
+  std::vector<Interval> y0_box;
+  std::vector<double> y0;
+  EncoderModel encoders;
+  /// Times inside each period at which the guarantees are checked (besides its end).
+  int checks_per_period = 4;
+  /// Plant integration tolerance (Boost.Odeint dopri5).
+  double plant_tolerance = 1e-12;
+  /// Keep the NMPC's proved tube over the whole horizon for every step (memory: about 4 kB a
+  /// step); otherwise only its first period is kept.
+  bool keep_horizon_tubes = false;
+  std::string validate(int n) const;
+};
+
+struct ClosedLoopStep {
+  double t = 0.0;
+  std::vector<double> y;             ///< the plant's true state at t
+  std::vector<double> readings;      ///< the encoder readings at t
+  std::vector<Interval> box;         ///< the observer's box at t (what the controller saw)
+  ObserverStatus observer = ObserverStatus::kOk;  ///< how that box was obtained
+  NmpcStatus status = NmpcStatus::kNoProof;
+  /// The NMPC proved its sequence, and the box it started from is proved (observer ok, model
+  /// not refuted at this step or earlier).
+  bool proved = false;
+  std::vector<double> applied;                  ///< on [t, t + Tc)
+  std::vector<std::vector<Interval>> inputs;    ///< the proved sequence (empty if none)
+  Interval cost = Interval::empty();
+  Tube planned;    ///< the NMPC's proved tube (first period, or the horizon: keep_horizon_tubes)
+  Tube predicted;  ///< the observer's prediction over [t, t + Tc] for the applied input
+  int simulations = 0, backtracks = 0;
+  double nmpc_seconds = 0.0, observer_seconds = 0.0;
+};
+
+struct ClosedLoopSummary {
+  /// Earliest step start from which the plant's banded reference components (those whose
+  /// reference is an interval of positive width) stay inside the band to the end, or -1.
+  double reached_reference_at = -1.0;
+  bool constraints_held = true;  ///< the plant's state at every check inside the state limits
+  int steps = 0, proved_steps = 0, fallback_steps = 0, refuted_steps = 0;
+  bool model_refuted = false;
+  double median_step_seconds = 0.0, max_step_seconds = 0.0;  ///< NMPC + observer per step
+  /// Guarantee checks and escapes: trajectory vs the prediction for the applied input, vs the
+  /// proved plan's first period, and the state vs the observer's box (only proved steps count).
+  long checks = 0, prediction_escapes = 0, plan_escapes = 0, box_escapes = 0;
+};
+
+struct ClosedLoopResult {
+  std::vector<ClosedLoopStep> steps;
+  ClosedLoopSummary summary;
+};
+
+/// Runs the loop. `progress` (may be empty) gets each finished step. Throws
+/// std::invalid_argument if options.validate(n) is not empty.
+ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& observer,
+                                 const PlantDynamics& plant, const ClosedLoopOptions& options,
+                                 const std::function<void(const ClosedLoopStep&)>& progress = {});
+
+}  // namespace vnmpc

@@ -1,0 +1,83 @@
+#pragma once
+// A guaranteed state observer (causal, forward only, SPEC §6): the state box at a control
+// instant is the validated prediction from the previous box under the applied input, corrected
+// by the new readings of the measured states (each an interval that contains the true value:
+// the reading plus the sensor's error bound).
+//
+// The correction uses the prediction's affine form, y = c + A s + B r with s and r in boxes
+// (model/validated_integrator.h): every reading is a linear constraint on (s, r), which is
+// contracted by forward-backward propagation, and every component, measured or not, is then
+// re-evaluated on the contracted (s, r), and also as y_i = c_i + sum_j lambda_j (reading_j -
+// c_j) + (the part of row i the measured rows do not explain) with lambda a least-squares fit,
+// and intersected with its box. So an angle reading also narrows the speeds it is correlated
+// with. Sound: the true state is c + A s* + B r* for some (s*, r*) in the boxes, which satisfies
+// every reading. The contracted set is carried to the next step (see integrator_options()), so
+// the correlations, and what the readings say of the parameters, accumulate.
+//
+// An empty intersection means no plant of the model box, started in the previous box and
+// driven by the applied input, could have produced the readings: the model (or a sensor bound)
+// is refuted by the data. The update says so (kRefuted) and returns the readings' box for the
+// measured components and the prediction for the others: a box that is no longer proved.
+
+#include <string>
+#include <vector>
+
+#include "model/validated_integrator.h"
+
+namespace vnmpc {
+
+enum class ObserverStatus {
+  kOk,                 ///< the box is proved to contain the true state
+  kRefuted,            ///< the readings contradict the prediction: the model is refuted
+  kIntegratorFailure,  ///< the prediction could not be validated over the period
+};
+std::string to_string(ObserverStatus status);
+
+struct ObserverUpdate {
+  ObserverStatus status = ObserverStatus::kOk;
+  std::vector<Interval> box;        ///< the state box at the new instant
+  std::vector<Interval> predicted;  ///< the prediction before the readings
+  Tube tube;                        ///< the prediction's tube over the period
+  double seconds = 0.0;
+};
+
+class GuaranteedObserver {
+ public:
+  /// `measured`: the indices of the states read by a sensor. Throws std::invalid_argument on bad
+  /// sizes or indices.
+  GuaranteedObserver(const OdeModel& model, std::vector<Interval> params, std::vector<int> measured,
+                     ValidatedIntegratorOptions options = {});
+
+  /// The first box: the prior box intersected with the first readings (one per measured state).
+  ObserverUpdate initialise(const std::vector<Interval>& prior,
+                            const std::vector<Interval>& readings) const;
+
+  /// Predicts from `box` at t0 under `input` (one value in the box, constant on [t0, t1]) and
+  /// corrects with the readings at t1.
+  ObserverUpdate update(const std::vector<Interval>& box, const std::vector<Interval>& input,
+                        double t0, double t1, const std::vector<Interval>& readings);
+
+  const std::vector<int>& measured() const { return measured_; }
+
+  /// The observer's integrator settings: `o` without product symbols. The corrected set, with
+  /// its contracted symbols, is carried to the next step; that is sound for symbols that stand
+  /// for fixed quantities (parameters, inputs, frozen remainders), not for a product symbol
+  /// e_s e_t whose factors were contracted (its normalisation would change under it).
+  static ValidatedIntegratorOptions integrator_options(ValidatedIntegratorOptions o);
+
+ private:
+  const OdeModel& model_;
+  std::vector<Interval> params_;
+  std::vector<int> measured_;
+  ValidatedIntegrator integrator_;
+  SetState state_;
+  bool have_state_ = false;
+};
+
+/// The contraction step alone (exposed for tests): intersects `state` (a set at one time) with
+/// readings[j] on component measured[j] through its affine form: its symbols, remainder and box
+/// are contracted in place. Returns false if the intersection is empty.
+bool correct_with_readings(SetState& state, const std::vector<int>& measured,
+                           const std::vector<Interval>& readings);
+
+}  // namespace vnmpc
