@@ -83,6 +83,13 @@ struct FurutaPendulumDynamics {
     return {Interval(0.0), Interval(0.0), inner(pi() - tenth, pi() + tenth), Interval(0.0)};
   }
 
+  /// State weights that swing the pendulum up and hold it with a 0.16 s horizon and the LQR
+  /// terminal cost (nmpc/nmpc_problem.h: lqr_terminal_weights): diag(0.1, 0.01, 1000, 0.1). The
+  /// paper's diag(1000, 1000, 1000, 1000) weighs the speeds as much as the angles, and over 0.16 s
+  /// staying down then costs less than swinging up (measured: the pendulum never leaves the
+  /// bottom, with or without the terminal cost); see docs/nmpc.md.
+  static std::vector<double> swing_up_state_weights() { return {0.1, 0.01, 1000.0, 0.1}; }
+
   /// The inverse dynamic model (SPEC §2): e = M [ddy1; ddy3] - R, zero on every true trajectory;
   /// linear in p. `y` = (y1, y2, y3, y4), `dd` = (ddy1, ddy3).
   template <class T>

@@ -5,9 +5,8 @@
 
 namespace vnmpc {
 
-GraphModel::GraphModel(std::string name, std::vector<Variable> states,
-                       std::vector<Variable> inputs, std::vector<Variable> params,
-                       ExprGraph graph)
+GraphModel::GraphModel(std::string name, std::vector<Variable> states, std::vector<Variable> inputs,
+                       std::vector<Variable> params, ExprGraph graph)
     : name_(std::move(name)),
       states_(std::move(states)),
       inputs_(std::move(inputs)),
@@ -17,8 +16,9 @@ GraphModel::GraphModel(std::string name, std::vector<Variable> states,
       graph_.inputs() != static_cast<int>(inputs_.size()) ||
       graph_.params() != static_cast<int>(params_.size()) ||
       graph_.outputs().size() != states_.size()) {
-    throw std::invalid_argument("expected a graph with the model's dimensions and one output per "
-                                "state");
+    throw std::invalid_argument(
+        "expected a graph with the model's dimensions and one output per "
+        "state");
   }
   for (int id : graph_.outputs()) {
     if (id < 0) throw std::invalid_argument("expected every state's derivative in the graph");
@@ -136,8 +136,8 @@ std::unique_ptr<GraphModel> sensitivity_model(const OdeModel& base) {
     for (int l = 0; l < m; ++l) {
       auto& d = deriv[l];
       const auto& da = nd.a >= 0 ? d[nd.a] : std::nullopt;
-      const bool binary = nd.op == ExprOp::kAdd || nd.op == ExprOp::kSub ||
-                          nd.op == ExprOp::kMul || nd.op == ExprOp::kDiv;
+      const bool binary = nd.op == ExprOp::kAdd || nd.op == ExprOp::kSub || nd.op == ExprOp::kMul ||
+                          nd.op == ExprOp::kDiv;
       const std::optional<Tracer> db = binary ? d[nd.b] : std::nullopt;
       std::optional<Tracer> out;
       switch (nd.op) {
@@ -151,24 +151,36 @@ std::unique_ptr<GraphModel> sensitivity_model(const OdeModel& base) {
           if (nd.index == l) out = Tracer(1.0);
           break;
         case ExprOp::kAdd:
-          if (da && db) out = *da + *db;
-          else if (da) out = *da;
-          else if (db) out = *db;
+          if (da && db)
+            out = *da + *db;
+          else if (da)
+            out = *da;
+          else if (db)
+            out = *db;
           break;
         case ExprOp::kSub:
-          if (da && db) out = *da - *db;
-          else if (da) out = *da;
-          else if (db) out = -*db;
+          if (da && db)
+            out = *da - *db;
+          else if (da)
+            out = *da;
+          else if (db)
+            out = -*db;
           break;
         case ExprOp::kMul:
-          if (da && db) out = *da * value[nd.b] + value[nd.a] * *db;
-          else if (da) out = *da * value[nd.b];
-          else if (db) out = value[nd.a] * *db;
+          if (da && db)
+            out = *da * value[nd.b] + value[nd.a] * *db;
+          else if (da)
+            out = *da * value[nd.b];
+          else if (db)
+            out = value[nd.a] * *db;
           break;
         case ExprOp::kDiv:  // (a / b)' = (a' - (a / b) b') / b
-          if (da && db) out = (*da - value[i] * *db) / value[nd.b];
-          else if (da) out = *da / value[nd.b];
-          else if (db) out = -(value[i] * *db) / value[nd.b];
+          if (da && db)
+            out = (*da - value[i] * *db) / value[nd.b];
+          else if (da)
+            out = *da / value[nd.b];
+          else if (db)
+            out = -(value[i] * *db) / value[nd.b];
           break;
         case ExprOp::kNeg:
           if (da) out = -*da;

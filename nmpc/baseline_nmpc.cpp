@@ -118,8 +118,17 @@ BaselineResult BaselineNmpc::solve(const std::vector<double>& y,
       }
     }
   }
-  Objective obj{problem_.model, &y, &p_, &cost_, problem_.period, options_.penalty,
-                options_.substeps, np, m, 0, {}};
+  Objective obj{problem_.model,
+                &y,
+                &p_,
+                &cost_,
+                problem_.period,
+                options_.penalty,
+                options_.substeps,
+                np,
+                m,
+                0,
+                {}};
   obj.inputs.assign(np, std::vector<double>(m, 0.0));
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> best_x = starts.front();
@@ -151,9 +160,10 @@ BaselineResult BaselineNmpc::solve(const std::vector<double>& y,
   BaselineResult r;
   r.inputs.assign(np, std::vector<double>(m));
   for (int k = 0; k < np; ++k)
-    for (int l = 0; l < m; ++l) r.inputs[k][l] = std::clamp(best_x[k * m + l], lo[k * m + l], hi[k * m + l]);
-  r.prediction = predict_point(*problem_.model, y, p_, r.inputs, problem_.period,
-                               options_.substeps, cost_);
+    for (int l = 0; l < m; ++l)
+      r.inputs[k][l] = std::clamp(best_x[k * m + l], lo[k * m + l], hi[k * m + l]);
+  r.prediction =
+      predict_point(*problem_.model, y, p_, r.inputs, problem_.period, options_.substeps, cost_);
   r.evaluations = obj.evaluations;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;

@@ -22,8 +22,20 @@ namespace vnmpc {
 /// The plant's dynamics dy = f(y, u) (its own parameters built in).
 using PlantDynamics = std::function<void(const double* y, const double* u, double* dy)>;
 
+/// The simulated plant. A plant given by `dynamics` is integrated by Boost.Odeint's dopri5 at
+/// ClosedLoopOptions::plant_tolerance (its error controlled, not bounded: about 1e-10 over a
+/// second). A plant given as a model with point parameters (`model`, `params`) is integrated
+/// by the validated integrator and its state is the midpoint of that thin enclosure: its error
+/// is below the enclosure's width (about 1e-13 per period), so even a tube from a point state of
+/// a point model can be checked against it.
+struct Plant {
+  PlantDynamics dynamics;
+  const OdeModel* model = nullptr;
+  std::vector<double> params;
+};
+
 /// The plant as a model with point parameters.
-PlantDynamics model_plant(const OdeModel& model, std::vector<double> params);
+Plant model_plant(const OdeModel& model, std::vector<double> params);
 
 struct EncoderModel {
   /// Indices of the measured states and the size of one count of each (state units).
@@ -48,6 +60,20 @@ struct ClosedLoopOptions {
   int checks_per_period = 4;
   /// Plant integration tolerance (Boost.Odeint dopri5).
   double plant_tolerance = 1e-12;
+  /// The guarantee checks allow the plant this much error of its own (state units): a dopri5
+  /// plant's error is controlled to plant_tolerance, not bounded, and a tube from a point state
+  /// with point parameters can be thinner than that error. For a model plant (see Plant) the
+  /// slack is its enclosure's half-width instead.
+  double check_slack = 1e-8;
+  /// The baseline (guide, fallback) starts from the observer box's midpoint while every
+  /// component of the box is narrower than this share of its state limit's width and the box is
+  /// proved; otherwise from a point estimate (the point model predicted over the period, its
+  /// measured states set to the readings and their rates corrected by the innovation over the
+  /// period), clamped into the box when the box is proved. Not part of any proof.
+  double trust_width = 0.02;
+  /// After the observer is refuted or fails, the controller goes on (unproved) from an assumed
+  /// box: the readings, and the point estimate +- half this share of each state limit's width.
+  double recovery_band = 0.02;
   /// Keep the NMPC's proved tube over the whole horizon for every step (memory: about 4 kB a
   /// step); otherwise only its first period is kept.
   bool keep_horizon_tubes = false;
@@ -56,21 +82,30 @@ struct ClosedLoopOptions {
 
 struct ClosedLoopStep {
   double t = 0.0;
-  std::vector<double> y;             ///< the plant's true state at t
-  std::vector<double> readings;      ///< the encoder readings at t
-  std::vector<Interval> box;         ///< the observer's box at t (what the controller saw)
+  std::vector<double> y;         ///< the plant's true state at t
+  std::vector<double> readings;  ///< the encoder readings at t
+  std::vector<Interval> box;     ///< the observer's box at t (what the controller saw)
   ObserverStatus observer = ObserverStatus::kOk;  ///< how that box was obtained
   NmpcStatus status = NmpcStatus::kNoProof;
   /// The NMPC proved its sequence, and the box it started from is proved (observer ok, model
   /// not refuted at this step or earlier).
   bool proved = false;
-  std::vector<double> applied;                  ///< on [t, t + Tc)
-  std::vector<std::vector<Interval>> inputs;    ///< the proved sequence (empty if none)
+  std::vector<double> applied;                ///< on [t, t + Tc)
+  std::vector<std::vector<Interval>> inputs;  ///< the proved sequence (empty if none)
   Interval cost = Interval::empty();
   Tube planned;    ///< the NMPC's proved tube (first period, or the horizon: keep_horizon_tubes)
   Tube predicted;  ///< the observer's prediction over [t, t + Tc] for the applied input
   int simulations = 0, backtracks = 0;
   double nmpc_seconds = 0.0, observer_seconds = 0.0;
+  bool used_point_estimate = false;  ///< the baseline started from the point estimate
+  bool box_proved = false;           ///< `box` is proved to contain the plant's state
+  /// The prediction for the applied input was validated and agrees with the next readings.
+  bool prediction_ok = false;
+  /// The plant's states at the check times inside the period (its end last): (t, y).
+  std::vector<std::pair<double, std::vector<double>>> samples;
+  /// Each sample's error allowance (the plant's own error), and that of `y`.
+  std::vector<double> sample_slack;
+  double y_slack = 0.0;
 };
 
 struct ClosedLoopSummary {
@@ -91,10 +126,23 @@ struct ClosedLoopResult {
   ClosedLoopSummary summary;
 };
 
+struct GuaranteeCheck {
+  long checks = 0, prediction_escapes = 0, plan_escapes = 0, box_escapes = 0;
+  long escapes() const { return prediction_escapes + plan_escapes + box_escapes; }
+};
+
+/// Checks the recorded steps against the plant's recorded states: every proved box contains
+/// the state at its time; every sample of a period whose start box is proved lies in the
+/// prediction for the applied input (if validated) and, for a proved step, in the plan's first
+/// period; each sample's recorded allowance (or `slack` where none is recorded) covers the
+/// plant's own integration error. run_closed_loop() fills the
+/// summary's counts with it.
+GuaranteeCheck check_guarantees(const std::vector<ClosedLoopStep>& steps, double slack);
+
 /// Runs the loop. `progress` (may be empty) gets each finished step. Throws
 /// std::invalid_argument if options.validate(n) is not empty.
 ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& observer,
-                                 const PlantDynamics& plant, const ClosedLoopOptions& options,
+                                 const Plant& plant, const ClosedLoopOptions& options,
                                  const std::function<void(const ClosedLoopStep&)>& progress = {});
 
 }  // namespace vnmpc

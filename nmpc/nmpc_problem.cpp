@@ -63,10 +63,12 @@ std::string NmpcProblem::validate() const {
         if (!std::isfinite(v) || v != terminal_weights[j * n + i])
           return "expected finite, symmetric terminal weights";
       }
-      if (terminal_weights[i * n + i] < 0.0) return "expected terminal weights with a >= 0 diagonal";
+      if (terminal_weights[i * n + i] < 0.0)
+        return "expected terminal weights with a >= 0 diagonal";
     }
   }
-  if (horizon < 1 || horizon > 200) return "expected horizon in 1..200, got " + std::to_string(horizon);
+  if (horizon < 1 || horizon > 200)
+    return "expected horizon in 1..200, got " + std::to_string(horizon);
   if (!(period > 0.0) || !std::isfinite(period)) return "expected a period > 0 s";
   if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return "expected a tolerance > 0";
   return {};
@@ -96,8 +98,10 @@ std::vector<double> lqr_terminal_weights(const NmpcProblem& problem,
     x = x0;
     for (int i = 0; i < n; ++i) {
       const double d = (f1[i] - f2[i]) / (2 * h);
-      if (j < n) ac(i, j) = d;
-      else bc(i, j - n) = d;
+      if (j < n)
+        ac(i, j) = d;
+      else
+        bc(i, j - n) = d;
     }
   }
   // Zero-order hold: exp([[A, B], [0, 0]] Tc) = [[Ad, Bd], [0, I]].
@@ -121,8 +125,9 @@ std::vector<double> lqr_terminal_weights(const NmpcProblem& problem,
     pm = next;
   }
   if (!converged)
-    throw std::invalid_argument("the linearised problem is not stabilisable from its reference "
-                                "(the Riccati iteration did not converge)");
+    throw std::invalid_argument(
+        "the linearised problem is not stabilisable from its reference "
+        "(the Riccati iteration did not converge)");
   std::vector<double> out(static_cast<std::size_t>(n) * n);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) out[i * n + j] = 0.5 * (pm(i, j) + pm(j, i));

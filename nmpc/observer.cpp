@@ -65,7 +65,8 @@ bool correct_with_readings(SetState& st, const std::vector<int>& measured,
   v.insert(v.end(), st.r.begin(), st.r.end());
   const int nv = s + n;
   auto coef = [&](int i, int c) {
-    return c < s ? st.a[static_cast<std::size_t>(i) * s + c] : st.b[static_cast<std::size_t>(i) * n + (c - s)];
+    return c < s ? st.a[static_cast<std::size_t>(i) * s + c]
+                 : st.b[static_cast<std::size_t>(i) * n + (c - s)];
   };
   std::vector<Interval> term(nv), prefix(nv + 1), suffix(nv + 1);
   for (int pass = 0; pass < 3; ++pass) {

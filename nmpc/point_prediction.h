@@ -22,9 +22,9 @@ struct PointPrediction {
 
 struct PointCost {
   std::vector<double> state_weights, input_weights;
-  std::vector<double> reference;        ///< n
+  std::vector<double> reference;           ///< n
   std::vector<double> state_lo, state_hi;  ///< n: the limits
-  std::vector<double> terminal;               ///< n x n, or empty
+  std::vector<double> terminal;            ///< n x n, or empty
 };
 
 /// Predicts `inputs` (steps x m) from y0 with parameters p over steps of `period` seconds, each

@@ -23,8 +23,8 @@ E parse_named(const std::string& name, std::initializer_list<std::pair<const cha
     if (name == n) return v;
     list += list.empty() ? n : std::string(", ") + n;
   }
-  throw std::invalid_argument(std::string("expected ") + what + " in {" + list + "}, got '" +
-                              name + "'");
+  throw std::invalid_argument(std::string("expected ") + what + " in {" + list + "}, got '" + name +
+                              "'");
 }
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) {
@@ -76,9 +76,7 @@ Guide parse_guide(const std::string& name) {
                              {"baseline", Guide::kBaseline}},
                             "a guide");
 }
-std::string to_string(Fallback v) {
-  return v == Fallback::kBaseline ? "baseline" : "previous";
-}
+std::string to_string(Fallback v) { return v == Fallback::kBaseline ? "baseline" : "previous"; }
 Fallback parse_fallback(const std::string& name) {
   return parse_named<Fallback>(
       name, {{"baseline", Fallback::kBaseline}, {"previous", Fallback::kPreviousSequence}},
@@ -125,7 +123,8 @@ std::string NmpcStepSummary::brief_report() const {
   std::ostringstream out;
   out << to_string(status) << ": u =";
   for (double u : applied) out << ' ' << u;
-  if (proved) out << " in [" << inputs[0][0].lo() << ", " << inputs[0][0].hi() << "], J <= " << cost.hi();
+  if (proved)
+    out << " in [" << inputs[0][0].lo() << ", " << inputs[0][0].hi() << "], J <= " << cost.hi();
   out << "; " << simulations << " simulations, " << backtracks << " backtracks, "
       << seconds.total * 1e3 << " ms";
   if (!message.empty()) out << "; " << message;
@@ -338,7 +337,8 @@ ValidatedNmpc::~ValidatedNmpc() = default;
 
 void ValidatedNmpc::reset() { impl_->previous.clear(); }
 
-NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, double t) {
+NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, double t,
+                                    const std::vector<double>* estimate) {
   const auto t_start = Clock::now();
   Impl& im = *impl_;
   const int n = problem_.n_states();
@@ -361,7 +361,13 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
   Sequence guide;
   double baseline_seconds = 0.0;
   std::vector<double> centre;
-  for (const auto& x : state_box) centre.push_back(x.mid());
+  if (estimate) {
+    if (static_cast<int>(estimate->size()) != n)
+      throw std::invalid_argument("expected an estimate of " + std::to_string(n) + " components");
+    centre = *estimate;
+  } else {
+    for (const auto& x : state_box) centre.push_back(x.mid());
+  }
   auto widen = [&](const std::vector<double>& u) {
     std::vector<Interval> v;
     const double half = std::min(options_.guide_width, tol) / 2;
@@ -388,8 +394,11 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     for (const auto& u : b.inputs) guide.push_back(widen(u));
   }
 
-  // Algorithm 1: depth-first over the stages, bisect-check within each.
+  // Algorithm 1: depth-first over the stages, bisect-check within each. A start box outside
+  // the limits cannot be proved safe: no search then.
   const auto t_alg1 = Clock::now();
+  bool start_inside = true;
+  for (int i = 0; i < n; ++i) start_inside &= state_box[i].subset(problem_.state_limits[i]);
   struct Node {
     std::vector<Interval> u;
     bool evaluated = false;
@@ -412,11 +421,13 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
   auto init_stage = [&](int k) {
     stack[k].clear();
     stack[k].push_back(Node{problem_.input_limits, false, {}});
-    if (k < static_cast<int>(guide.size()) && !guide[k].empty()) stack[k].push_back(Node{guide[k], false, {}});
+    if (k < static_cast<int>(guide.size()) && !guide[k].empty())
+      stack[k].push_back(Node{guide[k], false, {}});
   };
   bool found = false, budget = false;
   int k = 0;
   init_stage(0);
+  if (!start_inside) stack[0].clear();
   auto over_budget = [&] {
     return out.simulations >= options_.max_simulations ||
            (options_.time_budget > 0.0 && since(t_start) > options_.time_budget);
@@ -460,7 +471,8 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     }
     auto [lu, ru] = bisect_input(node.u);
     Node left{lu, false, {}}, right{ru, false, {}};
-    im.run_pair([&](Worker& w) { evaluate(w, left, k); }, [&](Worker& w) { evaluate(w, right, k); });
+    im.run_pair([&](Worker& w) { evaluate(w, left, k); },
+                [&](Worker& w) { evaluate(w, right, k); });
     out.simulations += 2;
     auto rank = [](const Node& x) {
       return std::make_pair(x.r.ok ? 0 : 1, x.r.ok ? x.r.key : 0.0);
@@ -521,7 +533,9 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     im.previous = seq;
   } else {
     out.status = budget ? NmpcStatus::kBudget : NmpcStatus::kNoProof;
-    out.message = budget ? "budget spent before a proof" : "no input sequence could be proved safe";
+    out.message = budget          ? "budget spent before a proof"
+                  : !start_inside ? "the state box is not inside the state limits"
+                                  : "no input sequence could be proved safe";
     const auto t_fb = Clock::now();
     bool done = false;
     if (options_.fallback == Fallback::kPreviousSequence && im.previous.size() > 1) {

@@ -80,7 +80,7 @@ RefineStart parse_refine_start(const std::string& name);
 struct NmpcOptions {
   AppliedInput applied_input = AppliedInput::kMidpoint;
   BranchOrder branch_order = BranchOrder::kLookahead;
-  Guide guide = Guide::kPreviousSequence;
+  Guide guide = Guide::kBaseline;
   Fallback fallback = Fallback::kBaseline;
   RefineStart refine_start = RefineStart::kAlgorithm1;
   /// Width of the guide's candidate intervals (input units): the baseline's values are widened
@@ -93,7 +93,7 @@ struct NmpcOptions {
   bool sensitivity_test = false;
   double sensitivity_epsilon = 1e-3;
   /// Budget per control step: one-period validated simulations in all, and seconds (0: none).
-  int max_simulations = 3000;
+  int max_simulations = 200;
   double time_budget = 0.0;
   /// Threads evaluating the two halves of a bisection at once (1 or 2).
   int threads = 1;
@@ -147,8 +147,11 @@ class ValidatedNmpc {
   ValidatedNmpc(const ValidatedNmpc&) = delete;
   ValidatedNmpc& operator=(const ValidatedNmpc&) = delete;
 
-  /// One control step from the state box (n, bounded) at time t.
-  NmpcStepSummary step(const std::vector<Interval>& state_box, double t = 0.0);
+  /// One control step from the state box (n, bounded) at time t. `estimate` (n, may be null):
+  /// the point the baseline (guide and fallback) starts from; the box's midpoint otherwise. It
+  /// plays no part in the proof.
+  NmpcStepSummary step(const std::vector<Interval>& state_box, double t = 0.0,
+                       const std::vector<double>* estimate = nullptr);
   /// Forgets the warm start.
   void reset();
 

@@ -3,6 +3,7 @@ add_library(vnmpc_reports STATIC
   output_files.cpp
   tables.cpp
   plot.cpp
+  control_report.cpp
 )
 add_library(vnmpc::reports ALIAS vnmpc_reports)
 target_include_directories(vnmpc_reports PUBLIC ${PROJECT_SOURCE_DIR})
@@ -18,6 +19,7 @@ add_executable(vnmpc
   cli/cmd_filter.cpp
   cli/cmd_generate.cpp
   cli/cmd_identify.cpp
+  cli/cmd_control.cpp
 )
 target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"
   VNMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

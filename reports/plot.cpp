@@ -73,11 +73,18 @@ std::vector<unsigned char> render_png(const Figure& f) {
   const double ypad = 0.05 * (y1 - y0);
   y0 -= ypad;
   y1 += ypad;
+  if (std::isfinite(f.y_min) && std::isfinite(f.y_max) && f.y_min < f.y_max) {
+    y0 = f.y_min;
+    y1 = f.y_max;
+  }
+  // Pixel coordinates, clipped to the plot area (a little outside it for lines that leave).
   auto px = [&](double x) {
-    return left + static_cast<int>(std::lround((x - x0) / (x1 - x0) * pw));
+    const double v = left + (x - x0) / (x1 - x0) * pw;
+    return static_cast<int>(std::lround(std::clamp(v, left - 1.0, left + pw + 1.0)));
   };
   auto py = [&](double y) {
-    return top + ph - static_cast<int>(std::lround((y - y0) / (y1 - y0) * ph));
+    const double v = top + ph - (y - y0) / (y1 - y0) * ph;
+    return static_cast<int>(std::lround(std::clamp(v, top - 1.0, top + ph + 1.0)));
   };
   const cv::Scalar grid(225, 225, 225), axis(60, 60, 60);
   const int font = cv::FONT_HERSHEY_SIMPLEX;

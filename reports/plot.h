@@ -3,6 +3,7 @@
 // bands and boxes on linear axes with ticks, labels and a legend, written as PNG. No windows.
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct Boxes {
 struct Figure {
   std::string title, x_label, y_label;
   int width = 900, height = 560;
+  /// A fixed y range (both finite and y_min < y_max); otherwise the range of the content.
+  /// Content outside the range is clipped to the plot area.
+  double y_min = std::numeric_limits<double>::quiet_NaN();
+  double y_max = std::numeric_limits<double>::quiet_NaN();
   std::vector<Band> bands;
   std::vector<Boxes> boxes;
   std::vector<Series> series;

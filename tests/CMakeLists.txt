@@ -30,6 +30,15 @@ vnmpc_test(plot_test SOURCES reports/plot_test.cpp LIBS vnmpc::reports)
 vnmpc_test(remez_test SOURCES filters/remez_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)
 target_compile_definitions(remez_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/filters/fixtures")
 
+vnmpc_test(nmpc_test SOURCES nmpc/nmpc_test.cpp LIBS vnmpc::nmpc)
+add_executable(closed_loop_test nmpc/closed_loop_test.cpp)
+target_link_libraries(closed_loop_test PRIVATE vnmpc::nmpc GTest::gtest GTest::gtest_main)
+if(VNMPC_SANITIZE)
+  target_compile_definitions(closed_loop_test PRIVATE VNMPC_SANITIZE=1)
+endif()
+add_test(NAME closed_loop COMMAND closed_loop_test)
+set_tests_properties(closed_loop PROPERTIES LABELS soundness TIMEOUT 1500)
+
 # The soundness test prints its sample counts; it is one ctest entry so the figures stay together.
 add_executable(validated_integrator_test model/validated_integrator_test.cpp)
 target_link_libraries(validated_integrator_test PRIVATE vnmpc::model GTest::gtest GTest::gtest_main)

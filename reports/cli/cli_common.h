@@ -39,6 +39,7 @@ Subcommand add_filter(CLI::App& root);
 Subcommand add_dsp(CLI::App& root);
 Subcommand add_generate(CLI::App& root);
 Subcommand add_identify(CLI::App& root);
+Subcommand add_control(CLI::App& root);
 
 /// The validated integrator's options shared by `simulate` and `bench`: --order, --flow,
 /// --thin-order, --abs-tol, --rel-tol (writing into `options`, which must outlive `app`).

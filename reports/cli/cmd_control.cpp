@@ -1,0 +1,284 @@
+// vnmpc control: the validated NMPC in closed loop on a simulated plant (SPEC §6, §7).
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+#include "nmpc/closed_loop.h"
+#include "reports/cli/cli_common.h"
+#include "reports/control_report.h"
+#include "reports/output_files.h"
+#include "reports/tables.h"
+
+namespace vnmpc::cli {
+
+namespace {
+
+struct ControlOptions {
+  std::string params = "paper";
+  std::string plant_params;
+  long long plant_seed = -1;
+  std::string plant = "model";
+  std::string y0;
+  double t_end = 0.3;
+  std::string out;
+  int np = 10;
+  double tc = 0.016;
+  double tol = 0.25;
+  int threads = 1;
+  std::string weights;
+  std::string input_weight = "1";
+  std::string terminal = "lqr";
+  std::string guide = "baseline";
+  std::string order = "lookahead";
+  std::string applied = "midpoint";
+  std::string fallback = "baseline";
+  std::string refine_start = "algorithm1";
+  bool sensitivity = false;
+  int max_simulations = 200;
+  double time_budget = 0.0;
+  double guide_width = 0.0;
+  double baseline_margin = 0.15;
+  double encoder_cpr = 8192.0;
+  bool png = true;
+};
+
+std::vector<double> parse_numbers(const std::string& text, std::size_t count,
+                                  const std::string& flag) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(part, &used));
+      if (used != part.size() || !std::isfinite(out.back())) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      throw UsageError(flag + ": expected a number, got '" + part + "'");
+    }
+  }
+  if (out.size() != count)
+    throw UsageError(flag + ": expected " + std::to_string(count) +
+                     " comma-separated numbers, got " + std::to_string(out.size()));
+  return out;
+}
+
+template <class F>
+auto parse_enum(F parse, const std::string& text, const std::string& flag) {
+  try {
+    return parse(text);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(flag + ": " + e.what());
+  }
+}
+
+int run_control(const ControlOptions& o) {
+  FurutaPendulum model;
+  const ParameterSet params = load_parameter_set(o.params, model);
+  const std::vector<Interval> y0_box = parse_box(o.y0, model.n_states(), "--y0");
+  if (!(o.t_end > 0.0) || o.t_end > 3600.0)
+    throw UsageError("--t-end: expected a time in (0, 3600] s");
+  if (!o.plant_params.empty() && o.plant_seed >= 0)
+    throw UsageError("give at most one of --plant-params and --plant-seed");
+  if (o.plant != "model" && o.plant != "coulomb")
+    throw UsageError("--plant: expected model or coulomb, got '" + o.plant + "'");
+  if (!(o.encoder_cpr >= 4.0)) throw UsageError("--encoder-cpr: expected at least 4 counts");
+
+  // The plant: a point inside the model box (the midpoint unless given or drawn).
+  std::vector<double> plant_p;
+  std::mt19937_64 rng(o.plant_seed >= 0 ? static_cast<std::uint64_t>(o.plant_seed) : 1u);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  if (!o.plant_params.empty()) {
+    const ParameterSet pp = load_parameter_set(o.plant_params, model);
+    for (const auto& x : pp.values) plant_p.push_back(x.mid());
+  } else {
+    for (const auto& x : params.values)
+      plant_p.push_back(o.plant_seed >= 0 ? x.lo() + unit(rng) * (x.hi() - x.lo()) : x.mid());
+  }
+  std::vector<double> y0;
+  for (const auto& x : y0_box)
+    y0.push_back(o.plant_seed >= 0
+                     ? std::clamp(x.lo() + unit(rng) * (x.hi() - x.lo()), x.lo(), x.hi())
+                     : x.mid());
+
+  NmpcProblem problem = make_nmpc_problem(
+      model, params.values, FurutaPendulumDynamics::state_limits(),
+      FurutaPendulumDynamics::input_limits(), FurutaPendulumDynamics::upright_reference());
+  problem.horizon = o.np;
+  problem.period = o.tc;
+  problem.tolerance = o.tol;
+  if (o.weights == "paper") {
+    problem.state_weights.assign(4, 1000.0);
+  } else {
+    problem.state_weights = o.weights.empty() ? FurutaPendulumDynamics::swing_up_state_weights()
+                                              : parse_numbers(o.weights, 4, "--weights");
+  }
+  problem.input_weights = parse_numbers(o.input_weight, 1, "--input-weight");
+  if (const std::string why = problem.validate(); !why.empty()) throw UsageError(why);
+  if (o.terminal == "lqr") {
+    try {
+      problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
+    } catch (const std::invalid_argument& e) {
+      throw CannotDo(std::string("--terminal lqr: ") + e.what());
+    }
+  } else if (o.terminal != "none") {
+    throw UsageError("--terminal: expected lqr or none, got '" + o.terminal + "'");
+  }
+
+  NmpcOptions nopt;
+  nopt.guide = parse_enum(parse_guide, o.guide, "--guide");
+  nopt.branch_order = parse_enum(parse_branch_order, o.order, "--order");
+  nopt.applied_input = parse_enum(parse_applied_input, o.applied, "--applied");
+  nopt.fallback = parse_enum(parse_fallback, o.fallback, "--fallback");
+  nopt.refine_start = parse_enum(parse_refine_start, o.refine_start, "--refine-start");
+  nopt.sensitivity_test = o.sensitivity;
+  nopt.max_simulations = o.max_simulations;
+  nopt.time_budget = o.time_budget;
+  nopt.guide_width = o.guide_width;
+  nopt.baseline.limit_margin = o.baseline_margin;
+  nopt.threads = o.threads;
+  if (const std::string why = nopt.validate(); !why.empty()) throw UsageError(why);
+
+  ValidatedNmpc controller(problem, nopt);
+  GuaranteedObserver observer(model, params.values, {0, 2}, nopt.integrator);
+  ClosedLoopOptions copt;
+  copt.t_end = o.t_end;
+  copt.y0_box = y0_box;
+  copt.y0 = y0;
+  const double step = 2.0 * M_PI / o.encoder_cpr;
+  copt.encoders.measured = {0, 2};
+  copt.encoders.step = {step, step};
+  if (const std::string why = copt.validate(model.n_states()); !why.empty()) throw UsageError(why);
+
+  Plant plant = model_plant(model, plant_p);
+  if (o.plant == "coulomb") {
+    // The rigid body plus smoothed Coulomb friction on both joints (filters/synthetic_plant.h's
+    // values): a plant outside the model, which the observer should refute.
+    plant.model = nullptr;
+    plant.dynamics = [plant_p](const double* y, const double* u, double* dy) {
+      double m[3], r[2];
+      FurutaPendulumDynamics::mechanics(y, u, plant_p.data(), m, r);
+      r[0] -= 0.004 * std::tanh(y[1] / 0.01);
+      r[1] -= 0.0001 * std::tanh(y[3] / 0.01);
+      const double det = m[0] * m[2] - m[1] * m[1];
+      dy[0] = y[1];
+      dy[1] = (m[2] * r[0] - m[1] * r[1]) / det;
+      dy[2] = y[3];
+      dy[3] = (m[0] * r[1] - m[1] * r[0]) / det;
+    };
+  }
+
+  status("control: " + std::to_string(static_cast<int>(std::ceil(o.t_end / o.tc - 1e-9))) +
+         " steps of " + reports::fmt(o.tc * 1e3, 4) + " ms, horizon " + std::to_string(o.np) +
+         ", model '" + o.params + "', plant " +
+         (o.plant_params.empty()
+              ? (o.plant_seed >= 0 ? "drawn by seed " + std::to_string(o.plant_seed)
+                                   : std::string("at the box midpoint"))
+              : o.plant_params));
+  const ClosedLoopResult result =
+      run_closed_loop(controller, observer, plant, copt, [&](const ClosedLoopStep& s) {
+        std::ostringstream line;
+        line << "control: t = " << reports::fmt(s.t, 4)
+             << " s  u = " << reports::fmt(s.applied[0], 4) << "  "
+             << (s.proved ? "proved" : to_string(s.status)) << "  y3 = " << reports::fmt(s.y[2], 4)
+             << "  " << reports::fmt((s.nmpc_seconds + s.observer_seconds) * 1e3, 3) << " ms";
+        status(line.str());
+      });
+
+  reports::ControlRecord record{&model, &problem, &result, plant_p};
+  reports::OutputSet out({o.params, o.plant_params});
+  const std::filesystem::path dir(o.out);
+  out.add(dir / "closed_loop.csv", reports::closed_loop_csv(record));
+  out.add(dir / "inputs.csv", reports::inputs_csv(record));
+  out.add(dir / "tubes.csv", reports::tubes_csv(record));
+  out.add(dir / "summary.json", reports::control_summary_json(record).dump(2) + "\n");
+  if (o.png) {
+    for (auto& [name, png] : reports::control_figures(record, ""))
+      out.add(dir / name, std::string(png.begin(), png.end()));
+  }
+  out.commit();
+  const ClosedLoopSummary& s = result.summary;
+  std::ostringstream msg;
+  msg << "control: " << s.proved_steps << "/" << s.steps << " steps proved, " << s.refuted_steps
+      << " refuted; reference "
+      << (s.reached_reference_at >= 0
+              ? "reached at " + reports::fmt(s.reached_reference_at, 4) + " s"
+              : std::string("not reached"))
+      << "; limits " << (s.constraints_held ? "held" : "VIOLATED") << "; step median "
+      << reports::fmt(s.median_step_seconds * 1e3, 3) << " ms, max "
+      << reports::fmt(s.max_step_seconds * 1e3, 3) << " ms -> " << o.out;
+  status(msg.str());
+  if (s.prediction_escapes + s.plan_escapes + s.box_escapes > 0 && !s.model_refuted)
+    throw CannotDo(
+        "guarantee violated: the plant left a proved tube or box (a bug; please report)");
+  return 0;
+}
+
+}  // namespace
+
+Subcommand add_control(CLI::App& root) {
+  auto o = std::make_shared<ControlOptions>();
+  CLI::App* app = root.add_subcommand(
+      "control", "Validated NMPC in closed loop on a simulated plant read through encoders");
+  app->add_option("--params", o->params, "Model parameter box: JSON file or 'paper'")
+      ->capture_default_str();
+  app->add_option("--plant-params", o->plant_params,
+                  "The plant's parameters (JSON; box midpoints are used)");
+  app->add_option("--plant-seed", o->plant_seed,
+                  "Draw the plant's parameters and initial state inside the boxes with this seed");
+  app->add_option("--plant", o->plant,
+                  "Plant dynamics: model (the model's own) or coulomb (plus Coulomb friction)")
+      ->capture_default_str();
+  app->add_option("--y0", o->y0, "Initial box: 4 components, each v or lo:hi (rad, rad/s)")
+      ->required();
+  app->add_option("--t-end", o->t_end, "Simulated time (s)")->capture_default_str();
+  app->add_option("--out", o->out, "Output folder")->required();
+  app->add_option("--np", o->np, "Horizon (control steps)")->capture_default_str();
+  app->add_option("--tc", o->tc, "Control period (s)")->capture_default_str();
+  app->add_option("--tol", o->tol, "Bisection tolerance on the input (N*m)")->capture_default_str();
+  app->add_option("--threads", o->threads, "Threads for the two halves of a bisection (1 or 2)")
+      ->capture_default_str();
+  app->add_option("--weights", o->weights,
+                  "State weights q1,q2,q3,q4, or 'paper' for diag(1000,1000,1000,1000) (default "
+                  "0.1,0.01,1000,0.1: see docs/nmpc.md)");
+  app->add_option("--input-weight", o->input_weight, "Input weight R")->capture_default_str();
+  app->add_option("--terminal", o->terminal,
+                  "Terminal cost: lqr (the linearised cost-to-go) or none")
+      ->capture_default_str();
+  app->add_option("--guide", o->guide, "First candidate per stage: baseline, previous or none")
+      ->capture_default_str();
+  app->add_option("--order", o->order, "Branch order in Algorithm 1: lookahead or stage-cost")
+      ->capture_default_str();
+  app->add_option("--applied", o->applied, "Input sent from [u1]: midpoint, lower or upper")
+      ->capture_default_str();
+  app->add_option("--fallback", o->fallback, "Without a proof: baseline or previous")
+      ->capture_default_str();
+  app->add_option("--refine-start", o->refine_start,
+                  "Algorithm 2 bisects from: algorithm1 ([u1] found) or full-range")
+      ->capture_default_str();
+  app->add_flag("--sensitivity", o->sensitivity,
+                "Accept wide safe intervals whose input sensitivity has one sign (eq. 9-10)");
+  app->add_option("--max-simulations", o->max_simulations,
+                  "Search budget per step (one-period validated simulations)")
+      ->capture_default_str();
+  app->add_option("--time-budget", o->time_budget, "Search budget per step (s; 0: none)")
+      ->capture_default_str();
+  app->add_option("--guide-width", o->guide_width,
+                  "Width of the guide's intervals (N*m; 0: points)")
+      ->capture_default_str();
+  app->add_option("--baseline-margin", o->baseline_margin,
+                  "Share of each state limit the baseline optimiser keeps free (back-off)")
+      ->capture_default_str();
+  app->add_option("--encoder-cpr", o->encoder_cpr, "Encoder counts per revolution (both joints)")
+      ->capture_default_str();
+  app->add_flag("!--no-png", o->png, "Do not draw the figures");
+  return {app, [o] { return run_control(*o); }};
+}
+
+}  // namespace vnmpc::cli

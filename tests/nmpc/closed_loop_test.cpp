@@ -1,0 +1,198 @@
+// The validated NMPC in closed loop: swing-up and hold, the guarantees checked against the
+// plant at every step, and the refutation of a plant outside the model.
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+#include "nmpc/closed_loop.h"
+
+namespace vnmpc {
+namespace {
+
+#ifdef VNMPC_SANITIZE
+constexpr int kGuaranteeSteps = 1200;  // the sanitizer build is about 10x slower
+#else
+constexpr int kGuaranteeSteps = 10000;
+#endif
+
+const FurutaPendulum& model() {
+  static const FurutaPendulum m;
+  return m;
+}
+
+/// The paper's box shrunk about its centre to `share` of its widths (an identified box).
+std::vector<Interval> shrunk_box(double share) {
+  std::vector<Interval> out;
+  for (const auto& x : paper_parameters().values) {
+    const double c = x.mid(), r = 0.5 * share * x.width();
+    out.push_back(share == 0.0 ? Interval(c) : Interval(c - r, c + r));
+  }
+  return out;
+}
+
+struct Run {
+  ClosedLoopResult result;
+};
+
+ClosedLoopResult run(const std::vector<Interval>& params, const std::vector<double>& plant,
+                     const std::vector<Interval>& y0_box, const std::vector<double>& y0,
+                     double t_end, int threads = 1) {
+  NmpcProblem problem = make_nmpc_problem(model(), params, FurutaPendulumDynamics::state_limits(),
+                                          FurutaPendulumDynamics::input_limits(),
+                                          FurutaPendulumDynamics::upright_reference());
+  problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
+  problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
+  NmpcOptions o;
+  o.threads = threads;
+  ValidatedNmpc controller(problem, o);
+  GuaranteedObserver observer(model(), params, {0, 2}, o.integrator);
+  ClosedLoopOptions c;
+  c.t_end = t_end;
+  c.y0_box = y0_box;
+  c.y0 = y0;
+  const double step = 2 * M_PI / 8192;
+  c.encoders.measured = {0, 2};
+  c.encoders.step = {step, step};
+  return run_closed_loop(controller, observer, model_plant(model(), plant), c);
+}
+
+std::vector<double> mids(const std::vector<Interval>& box) {
+  std::vector<double> out;
+  for (const auto& x : box) out.push_back(x.mid());
+  return out;
+}
+
+std::vector<Interval> hanging() {
+  return {Interval(0.0), Interval(0.0), Interval(0.0), Interval(0.0)};
+}
+std::vector<Interval> near_top() {
+  const Interval deg = pi() / Interval(180.0);
+  return {Interval(0.0), Interval(0.0), hull(Interval(149.0) * deg, Interval(150.0) * deg),
+          Interval(0.0)};
+}
+
+void expect_swing_up(const ClosedLoopSummary& s, const std::string& what) {
+  EXPECT_GE(s.reached_reference_at, 0.0) << what;
+  EXPECT_LE(s.reached_reference_at, 0.3) << what;
+  EXPECT_TRUE(s.constraints_held) << what;
+  EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0) << what;
+  EXPECT_FALSE(s.model_refuted) << what;
+}
+
+TEST(ClosedLoop, PointModelSwingsUpFromHangingAndHoldsWithEveryStepProved) {
+  const auto p = shrunk_box(0.0);
+  const ClosedLoopResult r = run(p, mids(p), hanging(), {0, 0, 0, 0}, 1.5);
+  expect_swing_up(r.summary, "hanging");
+  EXPECT_EQ(r.summary.proved_steps, r.summary.steps);
+  std::cout << "[figure] point model from 0: reached " << r.summary.reached_reference_at
+            << " s, median step " << r.summary.median_step_seconds * 1e3 << " ms\n";
+}
+
+TEST(ClosedLoop, PointModelCatchesThePendulumFrom149To150Degrees) {
+  const auto p = shrunk_box(0.0);
+  const auto box = near_top();
+  for (double y3 : {box[2].lo(), box[2].mid(), box[2].hi()}) {
+    const ClosedLoopResult r = run(p, mids(p), box, {0, 0, y3, 0}, 1.5);
+    expect_swing_up(r.summary, "y3 = " + std::to_string(y3));
+    EXPECT_GE(r.summary.proved_steps, r.summary.steps - 2);
+  }
+}
+
+TEST(ClosedLoop, IdentifiedSizeBoxesSwingUpPlantsDrawnInside) {
+  // Boxes of 2 % of the paper's widths (what output-error identification gives, issue 11), the
+  // plant drawn inside by seed: proved most of the time, and always safe.
+  const auto p = shrunk_box(0.02);
+  std::mt19937_64 rng(3);
+  for (int seed = 0; seed < 3; ++seed) {
+    std::vector<double> plant;
+    for (const auto& x : p)
+      plant.push_back(x.lo() + std::uniform_real_distribution<double>(0, 1)(rng) * x.width());
+    for (const auto& y0 : {hanging(), near_top()}) {
+      const ClosedLoopResult r = run(p, plant, y0, mids(y0), 1.0);
+      expect_swing_up(r.summary, "seed " + std::to_string(seed));
+      EXPECT_GE(r.summary.proved_steps, r.summary.steps * 3 / 4) << seed;
+    }
+  }
+}
+
+TEST(ClosedLoop, GuaranteesHoldOverTenThousandStepsAndAShrunkTubeIsCaught) {
+  // Many closed loops, each plant inside its model box, each initial state inside its box:
+  // every sampled plant state inside every proved tube and box.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  long steps = 0, checks = 0, escapes = 0, proved = 0, mutated_escapes = 0;
+  int runs = 0;
+  while (steps < kGuaranteeSteps) {
+    const double share = std::vector<double>{0.0, 0.005, 0.02}[runs % 3];
+    const auto p = shrunk_box(share);
+    std::vector<double> plant;
+    for (const auto& x : p) plant.push_back(x.lo() + unit(rng) * x.width());
+    const double y3 = runs % 2 ? 2.6 + 0.02 * unit(rng) : 0.3 * (unit(rng) - 0.5);
+    const std::vector<Interval> box{Interval(-0.01, 0.01), Interval(-0.05, 0.05),
+                                    Interval(y3 - 0.005, y3 + 0.005), Interval(-0.05, 0.05)};
+    std::vector<double> y0;
+    for (const auto& x : box) y0.push_back(x.lo() + unit(rng) * x.width());
+    ClosedLoopResult r = run(p, plant, box, y0, 1.0);
+    ++runs;
+    steps += r.summary.steps;
+    proved += r.summary.proved_steps;
+    checks += r.summary.checks;
+    escapes += r.summary.prediction_escapes + r.summary.plan_escapes + r.summary.box_escapes;
+    EXPECT_TRUE(r.summary.constraints_held) << "run " << runs;
+    EXPECT_FALSE(r.summary.model_refuted) << "run " << runs;
+    // Mutation: every predicted and planned tube box shrunk to 30 % about its centre.
+    for (auto& s : r.steps) {
+      for (Tube* t : {&s.predicted, &s.planned}) {
+        for (auto& ts : t->steps) {
+          for (auto& x : ts.all) {
+            const double c = x.mid(), h = 0.15 * x.width();
+            x = Interval(c - h, c + h);
+          }
+        }
+      }
+    }
+    mutated_escapes += check_guarantees(r.steps, 1e-8).escapes();
+  }
+  EXPECT_EQ(escapes, 0);
+  EXPECT_GT(mutated_escapes, 0);
+  EXPECT_GT(proved, steps / 2);
+  std::cout << "[soundness] closed loop: " << runs << " runs, " << steps << " steps (" << proved
+            << " proved), " << checks << " checks, " << escapes
+            << " escapes; shrunk tubes: " << mutated_escapes << " escapes\n";
+}
+
+TEST(ClosedLoop, APlantOutsideThePointModelIsRefutedNotProved) {
+  const auto p = shrunk_box(0.0);
+  std::vector<double> plant = mids(p);
+  plant[FurutaPendulumDynamics::kFv1] *= 1.3;  // 30 % more arm friction than the model says
+  plant[FurutaPendulumDynamics::kMug] *= 0.9;
+  const ClosedLoopResult r = run(p, plant, hanging(), {0, 0, 0, 0}, 0.5);
+  EXPECT_TRUE(r.summary.model_refuted);
+  EXPECT_GT(r.summary.refuted_steps, 0);
+  // No step after the refutation counts as proved.
+  bool after = false;
+  for (const auto& s : r.steps) {
+    if (after) {
+      EXPECT_FALSE(s.proved) << "t = " << s.t;
+    }
+    if (s.observer == ObserverStatus::kRefuted) after = true;
+  }
+  EXPECT_TRUE(after);
+}
+
+TEST(ClosedLoop, TwoThreadsGiveTheSameInputs) {
+  const auto p = shrunk_box(0.0);
+  const ClosedLoopResult a = run(p, mids(p), hanging(), {0, 0, 0, 0}, 0.2, 1);
+  const ClosedLoopResult b = run(p, mids(p), hanging(), {0, 0, 0, 0}, 0.2, 2);
+  ASSERT_EQ(a.steps.size(), b.steps.size());
+  for (std::size_t k = 0; k < a.steps.size(); ++k)
+    EXPECT_EQ(a.steps[k].applied, b.steps[k].applied);
+}
+
+}  // namespace
+}  // namespace vnmpc
