@@ -15,6 +15,7 @@ std::string BaselineOptions::validate() const {
   if (max_evaluations < 1) return "expected max_evaluations >= 1";
   if (!(penalty >= 0.0)) return "expected penalty >= 0";
   if (switch_stride < 0) return "expected switch_stride >= 0";
+  if (polished_starts < 1) return "expected polished_starts >= 1";
   if (!(limit_margin >= 0.0 && limit_margin < 1.0)) return "expected limit_margin in [0, 1)";
   return {};
 }
@@ -137,7 +138,7 @@ BaselineResult BaselineNmpc::solve(const std::vector<double>& y,
   for (std::size_t s = 0; s < starts.size(); ++s)
     scored.emplace_back(obj.value(starts[s].data()), static_cast<int>(s));
   std::sort(scored.begin(), scored.end());
-  const int polish = std::min<int>(3, static_cast<int>(scored.size()));
+  const int polish = std::min<int>(options_.polished_starts, static_cast<int>(scored.size()));
   for (int s = 0; s < polish; ++s) {
     std::vector<double> x = starts[scored[s].second];
     nlopt::opt opt(nlopt::LD_SLSQP, dim);

@@ -24,7 +24,9 @@ struct BaselineOptions {
   double limit_margin = 0.15;
   /// Starts besides the warm one: constant sequences at each input limit, and sequences that
   /// switch from one limit to the other after every `switch_stride` steps.
-  int switch_stride = 2;
+  int switch_stride = 1;
+  /// The best this many starts (by their cost before optimisation) are optimised.
+  int polished_starts = 3;
   std::string validate() const;
 };
 

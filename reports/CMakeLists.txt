@@ -20,6 +20,7 @@ add_executable(vnmpc
   cli/cmd_generate.cpp
   cli/cmd_identify.cpp
   cli/cmd_control.cpp
+  cli/bench_control.cpp
 )
 target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"
   VNMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -12,6 +12,7 @@
 #include "model/benchmark_problems.h"
 #include "model/furuta_pendulum.h"
 #include "model/refined_hull.h"
+#include "reports/cli/bench_control.h"
 #include "reports/cli/cli_common.h"
 #include "reports/tables.h"
 
@@ -27,6 +28,7 @@ struct BenchOptions {
   ValidatedIntegratorOptions integrator;
   bool max_step_given = false;
   RefineOptions refine{0.05, 2000, 60.0};
+  ControllerBenchOptions controller{1.0, std::string(VNMPC_SOURCE_DIR) + "/data", 200};
 };
 
 // B4/r's largest step unless --max-step says otherwise: with 0.002 s instead of 0.1 s every
@@ -200,7 +202,27 @@ int run_bench(const BenchOptions& o) {
                     reports::fmt(median * 1e3, 4), std::to_string(run.summary.steps), widths,
                     y3_at.empty() ? "-" : y3_at, vs_bound, p.best, ratio});
   }
-  if (!o.json) {
+  // The controller rows (after the integrator's), when selected.
+  std::vector<std::string> controller_names;
+  for (const auto& name : controller_bench_names()) {
+    if (o.only.empty() || std::find(o.only.begin(), o.only.end(), name) != o.only.end())
+      controller_names.push_back(name);
+  }
+  std::vector<std::vector<std::string>> controller_rows;
+  std::vector<nlohmann::json> controller_json;
+  run_controller_bench(controller_names, o.controller, controller_rows, controller_json);
+  if (o.json) {
+    for (const auto& j : controller_json) std::cout << j.dump() << '\n';
+  }
+  if (!o.json && !controller_rows.empty()) {
+    if (!rows.empty()) std::cout << '\n';
+    std::cout << reports::markdown_table(
+        {"controller", "what", "median ms / step", "max ms / step", "proved steps",
+         "reached y3 band at (s), from 0 / from [149, 150] deg", "limits held",
+         "median within 16 ms"},
+        controller_rows);
+  }
+  if (!o.json && !rows.empty()) {
     std::cout << reports::markdown_table(
         {"problem", "completed", "t reached (s)", "median ms", "steps", "end widths y1..y4",
          "w(y3) at", "width / lower bound", "best peer (BENCHMARKS.md)", "speed vs best peer"},
@@ -216,8 +238,15 @@ Subcommand add_bench(CLI::App& root) {
   CLI::App* app =
       root.add_subcommand("bench", "Peer benchmark problems B1-B4 (SPEC §8): timings and widths");
   app->add_flag("--json", o->json, "One JSON object per problem and line instead of the table");
-  app->add_option("--only", o->only,
-                  "Run only these problems (" + names_of(bench_problems()) + ")");
+  std::string known = names_of(bench_problems());
+  for (const auto& c : controller_bench_names()) known += " " + c;
+  app->add_option("--only", o->only, "Run only these problems (" + known + ")");
+  app->add_option("--control-seconds", o->controller.t_end,
+                  "C/...: simulated time of each closed loop (s)")
+      ->capture_default_str();
+  app->add_option("--data", o->controller.data_dir,
+                  "C/point/...: folder with identification.csv for the LSMI point model")
+      ->capture_default_str();
   app->add_option("--min-seconds", o->min_seconds,
                   "Repeat each problem until this much time, for the median")
       ->capture_default_str();
@@ -246,9 +275,13 @@ Subcommand add_bench(CLI::App& root) {
               "expected --refine-integrations >= 2, --refine-seconds > 0, --refine-tolerance >= 0");
         }
         const auto all = bench_problems();
+        const auto controllers = controller_bench_names();
+        std::string known = names_of(all);
+        for (const auto& c : controllers) known += " " + c;
         for (const auto& name : o->only) {
-          if (std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; })) {
-            throw UsageError("--only: unknown problem '" + name + "' (" + names_of(all) + ")");
+          if (std::none_of(all.begin(), all.end(), [&](const auto& p) { return p.name == name; }) &&
+              std::find(controllers.begin(), controllers.end(), name) == controllers.end()) {
+            throw UsageError("--only: unknown problem '" + name + "' (" + known + ")");
           }
         }
         return run_bench(*o);
