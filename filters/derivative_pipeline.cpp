@@ -12,7 +12,8 @@ namespace vnmpc {
 
 std::string DerivativePipelineOptions::validate() const {
   if (butter_order < 1 || butter_order > 20) return "expected a Butterworth order in 1..20";
-  if (numtaps < 5 || numtaps % 2 == 0) return "expected an odd number of differentiator taps >= 5";
+  if (numtaps != 0 && (numtaps < 5 || numtaps % 2 == 0 || numtaps > 999))
+    return "expected an odd number of differentiator taps in 5..999 (or 0: auto)";
   if (cutoff_hz < 0 || pass_hz < 0 || stop_hz < 0 || window_s < 0)
     return "expected non-negative frequencies";
   if (rel_q < 0 || rel_dq < 0 || rel_ddq < 0 || abs_q < 0 || abs_dq < 0 || abs_ddq < 0) {
@@ -71,6 +72,12 @@ std::vector<double> local_max(const std::vector<double>& v, int lo, int hi, int 
 
 }  // namespace
 
+int differentiator_taps(const DerivativePipelineOptions& o, double fs, double pass, double stop) {
+  if (o.numtaps > 0) return o.numtaps;
+  const long n = std::lround(6.0 * fs / (stop - pass));
+  return static_cast<int>(std::clamp(n | 1L, 31L, 301L));
+}
+
 DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePipelineOptions& o) {
   if (const std::string why = o.validate(); !why.empty()) throw std::invalid_argument(why);
   DerivativeEstimate out;
@@ -89,10 +96,25 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
       throw std::invalid_argument("filter design does not fit fs = " + std::to_string(fs) + " Hz");
     }
     const Sos sos = butterworth_lowpass(o.butter_order, cutoff, fs);
-    const std::vector<double> d =
-        remez(o.numtaps, {0.0, pass, stop, fs / 2}, {2 * std::numbers::pi * fs, 0.0}, {},
-              RemezType::kDifferentiator, fs)
-            .taps;
+    // The design; with the automatic length, the nearest length whose exchange converges.
+    int numtaps = differentiator_taps(o, fs, pass, stop);
+    auto design = [&](int taps) {
+      return remez(taps, {0.0, pass, stop, fs / 2}, {2 * std::numbers::pi * fs, 0.0}, {},
+                   RemezType::kDifferentiator, fs);
+    };
+    RemezResult rz = design(numtaps);
+    for (int step = 2; o.numtaps == 0 && !rz.converged && step <= 40; step += 2) {
+      for (int taps : {numtaps - step, numtaps + step}) {
+        if (taps < 31 || taps > 301) continue;
+        RemezResult other = design(taps);
+        if (other.converged) {
+          rz = std::move(other);
+          numtaps = taps;
+          break;
+        }
+      }
+    }
+    const std::vector<double> d = rz.taps;
     // Impulse responses of the chain: q = G x, dq = D G x, ddq = D D G x.
     const int probe = 4001;
     std::vector<double> impulse(probe, 0.0);
@@ -111,7 +133,7 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
       --tail;
     }
     const std::vector<double> g1 = convolve(d, g), g2 = convolve(d, g1);
-    const double half = (o.numtaps - 1) / 2.0;
+    const double half = (numtaps - 1) / 2.0;
     const int margin = tail + 2 * static_cast<int>(half) + 1;
     if (out.segments == 0) {
       out.fs = fs;

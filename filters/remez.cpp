@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -102,21 +103,36 @@ Grid make_grid(const Spec& s, int density) {
   return g;
 }
 
+// The barycentric weights 1 / prod_{i != k} (x_k - x_i), up to a common factor (which cancels in
+// every use). The products of a few hundred factors overflow or underflow a double, so they are
+// formed as logarithms and scaled by the largest before exponentiation.
+std::vector<double> barycentric_weights(const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  std::vector<double> logs(n), sign(n, 1.0);
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < n; ++k) {
+    double l = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == k) continue;
+      const double d = x[k] - x[i];
+      l -= std::log(std::fabs(d));
+      if (d < 0) sign[k] = -sign[k];
+    }
+    logs[k] = l;
+    top = std::max(top, l);
+  }
+  std::vector<double> w(n);
+  for (std::size_t k = 0; k < n; ++k) w[k] = sign[k] * std::exp(logs[k] - top);
+  return w;
+}
+
 // Barycentric interpolation through (x[k], c[k]).
 struct Interpolant {
   std::vector<double> x, c, beta;
   void build(const std::vector<double>& xs, const std::vector<double>& cs) {
     x = xs;
     c = cs;
-    const std::size_t n = x.size();
-    beta.assign(n, 1.0);
-    for (std::size_t k = 0; k < n; ++k) {
-      double prod = 1.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (i != k) prod *= 2.0 * (x[k] - x[i]);
-      }
-      beta[k] = 1.0 / prod;
-    }
+    beta = barycentric_weights(x);
   }
   double operator()(double xv) const {
     double num = 0.0, den = 0.0;
@@ -153,14 +169,7 @@ RemezResult remez(int numtaps, const std::vector<double>& bands, const std::vect
     // Equiripple level delta and the interpolant through r of the r+1 extremal points.
     std::vector<double> x(r + 1);
     for (int k = 0; k <= r; ++k) x[k] = std::cos(2 * kPi * g.f[ext[k]]);
-    std::vector<double> a(r + 1);
-    for (int k = 0; k <= r; ++k) {
-      double prod = 1.0;
-      for (int i = 0; i <= r; ++i) {
-        if (i != k) prod *= 2.0 * (x[k] - x[i]);
-      }
-      a[k] = 1.0 / prod;
-    }
+    const std::vector<double> a = barycentric_weights(x);
     double num = 0.0, den = 0.0;
     for (int k = 0; k <= r; ++k) {
       num += a[k] * g.d[ext[k]];
@@ -197,7 +206,11 @@ RemezResult remez(int numtaps, const std::vector<double>& bands, const std::vect
                    (e < 0 && e <= err[j - 1] && e <= err[j + 1]);
       }
       // |E| >= |delta| up to the rounding noise of evaluating E (relative to |D|, not |delta|).
-      if (extremum && std::fabs(e) >= std::fabs(delta) * (1 - 1e-6)) cand.push_back(j);
+      // The last extremal set is kept too: E is +-delta there by construction, and only the
+      // rounding of an ill-conditioned interpolation (a few hundred nodes) can put it below.
+      if ((extremum && std::fabs(e) >= std::fabs(delta) * (1 - 1e-6)) ||
+          std::binary_search(ext.begin(), ext.end(), j))
+        cand.push_back(j);
     }
     // Alternation: of consecutive same-sign candidates keep the largest.
     std::vector<int> alt;

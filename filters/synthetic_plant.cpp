@@ -29,21 +29,20 @@ struct Scenario {
 Scenario scenario(const std::string& name, std::mt19937_64& rng) {
   const double deg = kPi / 180.0;
   if (name == "identification") {
-    // A multisine on the arm plus pseudo-random levels every 0.4 s joined by raised-cosine ramps
-    // (0.2 s): both joints are excited over a wide range of speeds and angles, and the torque
-    // stays band-limited (a torque step makes the acceleration jump, which no filter follows).
-    std::vector<double> steps;
-    std::uniform_real_distribution<double> amp(-0.25, 0.25);
-    for (int i = 0; i < 40; ++i) steps.push_back(amp(rng));
-    return {{0.0, 0.0, 0.0, 0.0}, 8.0, [steps](double t) {
-              const double multisine = 0.12 * std::sin(2 * kPi * 0.9 * t) +
-                                       0.08 * std::sin(2 * kPi * 2.3 * t + 0.5) +
-                                       0.05 * std::sin(2 * kPi * 4.1 * t + 1.3);
-              const std::size_t k = std::min(steps.size() - 1, static_cast<std::size_t>(t / 0.4));
-              const double into = t - 0.4 * static_cast<double>(k);
-              const double prev = k == 0 ? 0.0 : steps[k - 1];
-              const double blend = into >= 0.2 ? 1.0 : 0.5 - 0.5 * std::cos(kPi * into / 0.2);
-              return multisine + prev + (steps[k] - prev) * blend;
+    // Designed for identification: a multisine on the arm, seven sines from 0.35 to 5.8 Hz with
+    // Schroeder-like phases (a low crest factor), the largest at the pendulum's resonance (about
+    // 1.1 Hz), faded in over 0.5 s. Over the paper's parameter boxes it swings the pendulum to
+    // 1-2.8 rad (a third of the time beyond 1 rad at the box midpoint, where sin y3 and cos y3
+    // separate mu1 from mu2 and mu3), keeps |y1| < 3 rad, |y2| < 17 rad/s, |y3| < pi, |y4| < 16
+    // rad/s and |tau| < 0.75 N*m: inside SPEC §6's limits, and smooth (no torque steps, which
+    // no filter follows). The phases are fixed, so the seed only draws the parameters.
+    (void)rng;
+    return {{0.0, 0.0, 0.0, 0.0}, 8.0, [](double t) {
+              constexpr double f[] = {0.35, 0.75, 1.1, 1.6, 2.5, 3.9, 5.8};
+              constexpr double a[] = {0.08, 0.15, 0.25, 0.15, 0.15, 0.12, 0.12};
+              double v = 0.0;
+              for (int k = 0; k < 7; ++k) v += a[k] * std::sin(2 * kPi * f[k] * t + kPi * (k + 1) * k / 7.0);
+              return std::min(1.0, t / 0.5) * v;
             }};
   }
   if (name == "a") return {{0.0, 0.0, -100 * deg, 0.0}, 4.0, [](double) { return 0.0; }};

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numbers>
 
@@ -98,6 +99,41 @@ TEST(DerivativePipeline, TruthLiesInTheBoundsOnSyntheticRecordings) {
     std::printf("[figure]   per bound (y1 q dq ddq, y3 q dq ddq): %ld %ld %ld %ld %ld %ld of %zu\n",
                 per[0], per[1], per[2], per[3], per[4], per[5], e.t.size());
     EXPECT_GE(coverage, 99.9) << fs;
+  }
+}
+
+TEST(DerivativePipeline, GainsAgainstAnalyticDerivativesFrom500HzTo2kHz) {
+  // A two-sine motion (1.3 and 3.1 Hz) sampled without quantisation: the least-squares gain of
+  // the estimates against the analytic derivatives must be 1 within 0.1 %.
+  for (double fs : {500.0, 1000.0, 2000.0}) {
+    Recording rec;
+    rec.source = "sines";
+    const int n = static_cast<int>(8 * fs);
+    const double w1 = 2 * M_PI * 1.3, w2 = 2 * M_PI * 3.1;
+    for (int i = 0; i < n; ++i) {
+      const double t = i / fs;
+      rec.t.push_back(t);
+      rec.y1.push_back(0.3 * std::sin(w1 * t) + 0.2 * std::sin(w2 * t + 1));
+      rec.y3.push_back(rec.y1.back());
+      rec.input.push_back(0.0);
+    }
+    rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = 1e12;
+    const DerivativeEstimate e = estimate_derivatives(rec);
+    double n1 = 0, d1 = 0, n2 = 0, d2 = 0;
+    for (std::size_t k = 0; k < e.t.size(); ++k) {
+      const double t = e.t[k];
+      const double dq = 0.3 * w1 * std::cos(w1 * t) + 0.2 * w2 * std::cos(w2 * t + 1);
+      const double ddq = -0.3 * w1 * w1 * std::sin(w1 * t) - 0.2 * w2 * w2 * std::sin(w2 * t + 1);
+      n1 += e.y1.dq[k].mid() * dq;
+      d1 += dq * dq;
+      n2 += e.y1.ddq[k].mid() * ddq;
+      d2 += ddq * ddq;
+      ASSERT_TRUE(e.y1.dq[k].contains(dq) && e.y1.ddq[k].contains(ddq)) << fs << " Hz, t = " << t;
+    }
+    EXPECT_NEAR(n1 / d1, 1.0, 1e-3) << fs << " Hz: speed gain";
+    EXPECT_NEAR(n2 / d2, 1.0, 1e-3) << fs << " Hz: acceleration gain";
+    std::printf("[figure] %g Hz: %zu taps, speed gain %.6f, acceleration gain %.6f\n", fs,
+                e.differentiator.size(), n1 / d1, n2 / d2);
   }
 }
 

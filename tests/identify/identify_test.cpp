@@ -23,10 +23,11 @@ struct Case {
   IdmData data;
 };
 
-Case make_case(std::uint64_t seed, bool ideal) {
+Case make_case(std::uint64_t seed, bool ideal, double fs = 500.0) {
   PlantOptions o;
   o.seed = seed;
   o.ideal = ideal;
+  o.fs_hz = fs;
   Case c{generate_recording("identification", o), {}};
   const DerivativeEstimate e = estimate_derivatives(c.rec.recording);
   append_pendulum_idm(c.rec.recording, e, c.data);
@@ -73,19 +74,23 @@ TEST(Identify, RichPlantTruthIsCoveredWithinTheDefaultModelError) {
   }
 }
 
-TEST(Identify, LsmiIsWithinThreePercentOnTheIdealPlant) {
-  for (std::uint64_t seed : {1, 2, 3}) {
-    const Case c = make_case(seed, true);
-    const LsmiResult l = lsmi_pendulum(c.data);
-    ASSERT_TRUE(l.converged) << l.report;
-    double worst = 0.0;
-    for (std::size_t j = 0; j < l.p.size(); ++j) {
-      const double err = std::fabs(l.p[j] / c.rec.truth.params[j] - 1.0);
-      worst = std::max(worst, err);
-      EXPECT_LE(err, 0.03) << c.data.param_names[j] << " seed " << seed;
+TEST(Identify, LsmiIsWithinTwoPercentOnTheIdealPlantFrom500HzTo2kHz) {
+  // The differentiator's length follows the sampling rate (filters/derivative_pipeline.h): with
+  // a fixed 31 taps the inertias came out 4-5 % low at 1 and 2 kHz.
+  for (double fs : {500.0, 1000.0, 2000.0}) {
+    for (std::uint64_t seed : {1, 2, 3}) {
+      const Case c = make_case(seed, true, fs);
+      const LsmiResult l = lsmi_pendulum(c.data);
+      ASSERT_TRUE(l.converged) << l.report;
+      double worst = 0.0;
+      for (std::size_t j = 0; j < l.p.size(); ++j) {
+        const double err = std::fabs(l.p[j] / c.rec.truth.params[j] - 1.0);
+        worst = std::max(worst, err);
+        EXPECT_LE(err, 0.02) << c.data.param_names[j] << " seed " << seed << " fs " << fs;
+      }
+      std::printf("[figure] LSMI ideal plant %g Hz seed %llu: worst relative error %.2f %%\n", fs,
+                  static_cast<unsigned long long>(seed), 100 * worst);
     }
-    std::printf("[figure] LSMI ideal plant seed %llu: worst relative error %.2f %%\n",
-                static_cast<unsigned long long>(seed), 100 * worst);
   }
 }
 
