@@ -246,7 +246,7 @@ PolytopeHull::PolytopeHull(const IdmData& data, std::vector<double> eps, int max
 }
 
 ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats, const Bases* warm,
-                            Bases* bases) const {
+                            Bases* bases, const std::vector<bool>& bounded) const {
   const std::size_t k = box.size();
   ParamBox out = box;
   if (k == 0 || data_.rows.empty()) return out;
@@ -270,6 +270,7 @@ ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats, const
     One& r = results[task];
     const double width = box[j].hi() - box[j].lo();
     if (!(width > 0.0)) return;  // a point stays a point
+    if (!bounded.empty() && !bounded[j]) return;
     Eigen::VectorXd c = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(k));
     c[static_cast<Eigen::Index>(j)] = sign;
     // The warm basis in this box's inequality indices (a left-out row: cold start).

@@ -47,8 +47,11 @@ class PolytopeHull {
   /// in the result. An empty first component means the box was proved to hold none.
   /// `warm` (may be null) seeds the programs; `bases` (may be null) receives their optimal bases.
   /// Thread-safe; the 2k programs run in parallel (TBB).
+  /// `bounded` (k flags, may be empty: all): only these components are bounded; the others
+  /// are returned as given (they still take part as variables).
   ParamBox hull(const ParamBox& box, PolytopeHullStats* stats = nullptr,
-                const Bases* warm = nullptr, Bases* bases = nullptr) const;
+                const Bases* warm = nullptr, Bases* bases = nullptr,
+                const std::vector<bool>& bounded = {}) const;
 
  private:
   struct Program;

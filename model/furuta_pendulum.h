@@ -58,6 +58,11 @@ struct FurutaPendulumDynamics {
   static void rhs(const T* y, const T* u, const T* p, T* dy) {
     T m[3], r[2];
     mechanics(y, u, p, m, r);
+    solve(y, m, r, dy);
+  }
+  /// dy from the mass matrix and right-hand side (the elimination above).
+  template <class T>
+  static void solve(const T* y, const T* m, const T* r, T* dy) {
     const T a = m[1] / m[2];
     dy[kArmAngle] = y[kArmSpeed];
     dy[kArmSpeed] = (r[0] - a * r[1]) / (m[0] - a * m[1]);
@@ -102,5 +107,24 @@ struct FurutaPendulumDynamics {
 };
 
 using FurutaPendulum = ModelOf<FurutaPendulumDynamics>;
+
+/// The pendulum with a second input: an unknown disturbance torque w2 on the pendulum joint
+/// (N·m), added to R2. Output-error identification carries the model error of each joint as an
+/// input interval: on the arm as a widening of tau, on the pendulum as w2.
+struct FurutaPendulumDisturbedDynamics {
+  static constexpr const char* kName = "furuta-pendulum+w2";
+  static std::vector<Variable> states() { return FurutaPendulumDynamics::states(); }
+  static std::vector<Variable> inputs() { return {{"tau", "N*m"}, {"w2", "N*m"}}; }
+  static std::vector<Variable> params() { return FurutaPendulumDynamics::params(); }
+  template <class T>
+  static void rhs(const T* y, const T* u, const T* p, T* dy) {
+    T m[3], r[2];
+    FurutaPendulumDynamics::mechanics(y, u, p, m, r);
+    r[1] = r[1] + u[1];
+    FurutaPendulumDynamics::solve(y, m, r, dy);
+  }
+};
+
+using FurutaPendulumDisturbed = ModelOf<FurutaPendulumDisturbedDynamics>;
 
 }  // namespace vnmpc

@@ -135,7 +135,8 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
 ValidatedIntegrator::~ValidatedIntegrator() = default;
 
 SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
-                                      const std::vector<Interval>& params, double t0) const {
+                                      const std::vector<Interval>& params, double t0,
+                                      bool state_symbols) const {
   const int n = model_.n_states();
   if (static_cast<int>(y0.size()) != n || static_cast<int>(params.size()) != model_.n_params()) {
     throw std::invalid_argument(
@@ -168,7 +169,25 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
     s.symbol_id.push_back(s.next_symbol_id++);
     s.symbol_factors.push_back({-1, -1});
   }
+  const std::size_t first_state_symbol = s.symbols.size();
+  if (state_symbols) {
+    for (int i = 0; i < n; ++i) {
+      if (s.r[i].is_point()) continue;
+      s.symbols.push_back(s.r[i]);
+      s.symbol_param.push_back(SetState::kInitialSymbol);
+      s.symbol_id.push_back(s.next_symbol_id++);
+      s.symbol_factors.push_back({-1, -1});
+      s.r[i] = Interval(0.0);
+    }
+  }
+  s.symbol_state.assign(s.symbols.size(), -1);
   s.a.assign(static_cast<std::size_t>(n) * s.symbols.size(), 0.0);
+  for (std::size_t c = first_state_symbol, i = 0; c < s.symbols.size(); ++i) {
+    if (y0[i].is_point()) continue;
+    s.symbol_state[c] = static_cast<int>(i);
+    s.a[i * s.symbols.size() + c] = 1.0;  // y_i = c_i + 1 * (y0_i - c_i)
+    ++c;
+  }
   return s;
 }
 
@@ -253,6 +272,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     st.symbol_param.erase(st.symbol_param.begin() + c);
     st.symbol_id.erase(st.symbol_id.begin() + c);
     st.symbol_factors.erase(st.symbol_factors.begin() + c);
+    if (c < static_cast<int>(st.symbol_state.size()))
+      st.symbol_state.erase(st.symbol_state.begin() + c);
   };
   // Appends a symbol with zero sensitivities (the state does not depend on it yet).
   auto push_symbol = [&](const Interval& value, int code, std::array<int, 2> factors) {
@@ -267,6 +288,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     st.symbol_param.push_back(code);
     st.symbol_id.push_back(st.next_symbol_id++);
     st.symbol_factors.push_back(factors);
+    st.symbol_state.resize(st.symbols.size() - 1, -1);
+    st.symbol_state.push_back(-1);
     return s_count;
   };
   // Folds the product symbols that have the symbol named `id` as a factor.
@@ -387,7 +410,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     for (int y = 0; y < s_count; ++y) {
       const int code = st.symbol_param[y];
       if (st.symbol_id[y] < st.products_upto || !(st.symbols[y].rad() > 0.0)) continue;
-      if (!(code >= 0 || is_input(code) || is_remainder(code))) continue;
+      if (!(code >= 0 || is_input(code) || is_remainder(code) || code == SetState::kInitialSymbol))
+        continue;
       for (int x = 0; x < s_count; ++x) {
         if (st.symbol_param[x] < 0 || !(st.symbols[x].rad() > 0.0)) continue;
         if (code >= 0 && x >= y) continue;  // a parameter pair once

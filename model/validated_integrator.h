@@ -145,6 +145,12 @@ struct SetState {
   std::vector<int> symbol_param;
   static constexpr int kRemainderSymbol = -(1 << 30);
   static constexpr int kProductSymbol = -(1 << 30) + 1;
+  /// Initial-state symbols (initial(..., state_symbols = true)): symbol i of this kind is the
+  /// deviation y0_i - mid(y0_i) of initial state component i; never folded, so a tube's
+  /// dependence on its initial state stays explicit (output-error identification needs it).
+  static constexpr int kInitialSymbol = -(1 << 30) + 2;
+  /// The initial-state component of each kInitialSymbol symbol (-1 for other symbols).
+  std::vector<int> symbol_state;
   /// A name of each symbol that stays the same while the symbol lives (indices shift as older
   /// symbols are folded), and for a product symbol the names of its two factors (-1 otherwise).
   std::vector<int> symbol_id;
@@ -168,8 +174,10 @@ class ValidatedIntegrator {
 
   /// The set state for initial box y0 at time t0, with the parameter box `params` (its
   /// uncertain components become symbols; they must stay the same in later advance() calls).
+  /// With `state_symbols`, each non-point component of y0 becomes a symbol of its own
+  /// (SetState::kInitialSymbol) instead of part of the remainder box.
   SetState initial(const std::vector<Interval>& y0, const std::vector<Interval>& params,
-                   double t0 = 0.0) const;
+                   double t0 = 0.0, bool state_symbols = false) const;
 
   /// Advances `state` over [state.t, t_end] with the input in the box `input` (one value, unknown,
   /// constant over the interval, independent of earlier intervals). Appends steps to `tube` if

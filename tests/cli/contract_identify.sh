@@ -1,13 +1,22 @@
 # Sourced by cli_contract.sh: vnmpc identify.
-expect 0 "identify the bundled recording" -- "$vnmpc" -q identify "$src/data/identification.csv" --out "$tmp/id" --max-seconds 1
+expect 0 "identify the bundled recording" -- "$vnmpc" -q identify "$src/data/identification.csv" --out "$tmp/id" --max-seconds 1 --oe-seconds 5
 for f in sivia.json lsmi.json table1.md table1.csv paving_mu4_mug.png paving_fv1_fv2.png; do
   [ -s "$tmp/id/$f" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote $f"; }
 done
 grep -q '"status"' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json status"; }
+# The identified box and point feed the validated simulation as they are (JSON numbers).
+# (A box that holds a singular mass matrix cannot be simulated: exit 1 with the reason; what
+# matters here is that the file is accepted, not refused as bad input.)
+"$vnmpc" -q simulate --params "$tmp/id/sivia.json" --y0 0,0,0.5,0 --tau 0 --t-end 0.02 --out "$tmp/tube_sivia.csv" 2>"$tmp/err"
+[ $? -ne 2 ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: simulate refused identify's box: $(cat "$tmp/err")"; }
+expect 0 "simulate with identify's LSMI point" -- "$vnmpc" -q simulate --params "$tmp/id/lsmi.json" --y0 0,0,0.5,0 --tau 0 --t-end 0.5 --out "$tmp/tube_lsmi.csv"
+grep -q '"mu1": \[$' "$tmp/id/sivia.json" && grep -q '^      [0-9]' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json bounds are numbers"; }
 # A torque offset that no parameter explains: an answer (exit 1, the samples named), not a crash.
 awk -F, 'NR == 1 { print; next } { printf "%s,%s,%s,%.17g\n", $1, $2, $3, $4 + 5 }' "$src/data/identification.csv" >"$tmp/offset.csv"
 cp "$src/data/identification.meta.json" "$tmp/offset.meta.json"
-expect 1 "identify inconsistent data" -- "$vnmpc" -q identify "$tmp/offset.csv" --out "$tmp/id2" --max-seconds 2
+expect 1 "identify inconsistent data" -- "$vnmpc" -q identify "$tmp/offset.csv" --out "$tmp/id2" --max-seconds 2 --model-error 0.002,0.0005 --method idm
 grep -q "inconsistent: .*most violated" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: inconsistent names samples: $(cat "$tmp/err")"; }
 expect 2 "identify bad model error" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id3" --model-error -1
 expect 2 "identify missing recording" -- "$vnmpc" identify "$tmp/none.csv" --out "$tmp/id4"
+expect 2 "identify bad method" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id5" --method best
+expect_one_line "identify bad method"
