@@ -5,6 +5,7 @@ add_library(vnmpc_identify STATIC
   polytope_hull.cpp
   lsmi.cpp
   output_error.cpp
+  coverage.cpp
 )
 add_library(vnmpc::identify ALIAS vnmpc_identify)
 target_include_directories(vnmpc_identify PUBLIC ${PROJECT_SOURCE_DIR})

@@ -14,6 +14,7 @@
 #include "identify/internal/oe_rows.h"
 #include "identify/polytope_hull.h"
 #include "model/furuta_pendulum.h"
+#include "model/graph_model.h"
 
 namespace vnmpc {
 
@@ -58,6 +59,28 @@ const FurutaPendulumDisturbed& disturbed_pendulum() {
   return model;
 }
 
+namespace {
+// The pendulum driven through a DC motor: inputs (voltage V, pendulum disturbance w2),
+// tau = kt (V - km y2) / Rm; the mechanics are the pendulum's own, traced.
+std::shared_ptr<const OdeModel> pendulum_voltage_model(double kt, double km, double rm) {
+  ExprGraph g(4, 2, 7);
+  std::vector<Tracer> y, u, p, dy(4);
+  for (int i = 0; i < 4; ++i) y.emplace_back(&g, g.variable(ExprOp::kState, i));
+  for (int i = 0; i < 2; ++i) u.emplace_back(&g, g.variable(ExprOp::kInput, i));
+  for (int i = 0; i < 7; ++i) p.emplace_back(&g, g.variable(ExprOp::kParam, i));
+  const Tracer tau[1] = {Tracer(Interval(kt)) * (u[0] - Tracer(Interval(km)) * y[1]) /
+                         Tracer(Interval(rm))};
+  Tracer m[3], r[2];
+  FurutaPendulumDynamics::mechanics(y.data(), tau, p.data(), m, r);
+  r[1] = r[1] + u[1];
+  FurutaPendulumDynamics::solve(y.data(), m, r, dy.data());
+  for (int i = 0; i < 4; ++i) g.set_output(i, dy[i].id(g));
+  return std::make_shared<GraphModel>("furuta-pendulum+voltage", FurutaPendulumDynamics::states(),
+                                      std::vector<Variable>{{"voltage", "V"}, {"w2", "N*m"}},
+                                      FurutaPendulumDynamics::params(), std::move(g));
+}
+}  // namespace
+
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
                               const std::vector<double>& model_error) {
@@ -68,13 +91,25 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
   OeProblem p;
   p.model = &disturbed_pendulum();
   p.measured = {0, 2};
+  const bool voltage =
+      !recordings.empty() && recordings[0]->meta.actuator == ActuatorKind::kVoltage;
+  for (const Recording* r : recordings) {
+    if ((r->meta.actuator == ActuatorKind::kVoltage) != voltage)
+      throw std::invalid_argument(r->source + ": expected every recording with the same actuator");
+    if (voltage && (r->meta.kt != recordings[0]->meta.kt || r->meta.km != recordings[0]->meta.km ||
+                    r->meta.rm != recordings[0]->meta.rm))
+      throw std::invalid_argument(r->source +
+                                  ": expected the same motor constants in every recording");
+  }
+  if (voltage) {
+    const RecordingMeta& m = recordings[0]->meta;
+    if (!(m.kt > 0.0) || !(m.rm > 0.0)) throw std::invalid_argument("expected kt > 0 and rm > 0");
+    p.owned = pendulum_voltage_model(m.kt, m.km, m.rm);
+    p.model = p.owned.get();
+  }
   for (std::size_t r = 0; r < recordings.size(); ++r) {
     const Recording& rec = *recordings[r];
     const DerivativeEstimate& est = *estimates[r];
-    if (rec.meta.actuator == ActuatorKind::kVoltage)
-      throw std::invalid_argument(rec.source +
-                                  ": output error needs a torque or motor-speed actuator (a "
-                                  "voltage actuator's torque depends on the arm speed)");
     const double e1 = rec.meta.angle_error_y1(), e3 = rec.meta.angle_error_y3();
     const double o1 = rec.meta.angle_offset_y1(), o3 = rec.meta.angle_offset_y3();
     const double dt_err = rec.meta.time_uncertainty;
@@ -98,13 +133,50 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
       s.readings.push_back({r1, r3});
       const Interval u = Interval(rec.input[i]) +
                          Interval(-rec.meta.input_uncertainty, rec.meta.input_uncertainty);
-      s.inputs.push_back({actuator_torque(rec.meta, u, est.y1.dq[k]) + w1, w2});
+      if (voltage) {
+        // The arm's model error as a voltage: w1 Rm / kt (rounded outward).
+        const Interval wv = w1 * Interval(rec.meta.rm) / Interval(rec.meta.kt);
+        s.inputs.push_back({u + wv, w2});
+      } else {
+        s.inputs.push_back({actuator_torque(rec.meta, u, est.y1.dq[k]) + w1, w2});
+      }
       Interval q1 = intersect(est.y1.q[k], r1), q3 = intersect(est.y3.q[k], r3);
       if (q1.is_empty()) q1 = r1;
       if (q3.is_empty()) q3 = r3;
       s.states.push_back({q1, est.y1.dq[k], q3, est.y3.dq[k]});
     }
     flush();
+  }
+  return p;
+}
+
+OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& recordings,
+                                         const std::vector<Interval>& y0,
+                                         const std::vector<double>& model_error) {
+  if (y0.size() != 4) throw std::invalid_argument("expected an initial box of 4 components");
+  // Build it through the filtered-problem builder's conventions, on a pseudo estimate that
+  // holds every sample: the states only matter at the start, where y0 is used.
+  std::vector<DerivativeEstimate> est(recordings.size());
+  std::vector<const DerivativeEstimate*> ep;
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    const Recording& rec = *recordings[r];
+    DerivativeEstimate& e = est[r];
+    for (std::size_t i = 0; i < rec.t.size(); ++i) {
+      e.t.push_back(rec.t[i]);
+      e.index.push_back(static_cast<int>(i));
+      e.y1.q.push_back(y0[0]);
+      // (Speeds within the pendulum's limits widen the readings for time-stamp jitter.)
+      e.y1.dq.push_back(i == 0 ? y0[1] : Interval(-52.4, 52.4));
+      e.y3.q.push_back(y0[2]);
+      e.y3.dq.push_back(i == 0 ? y0[3] : Interval(-100.0, 100.0));
+    }
+    ep.push_back(&e);
+  }
+  OeProblem p = pendulum_oe_problem(recordings, ep, model_error);
+  for (OeSeries& s : p.series) {
+    s.states.resize(1);  // only the start is meaningful
+    s.states[0][1] = y0[1];
+    s.states[0][3] = y0[3];
   }
   return p;
 }

@@ -21,6 +21,7 @@
 // so no consistent parameter is ever removed.
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,8 +44,9 @@ struct OeSeries {
 };
 
 struct OeProblem {
-  const OdeModel* model = nullptr;  ///< its parameters are the ones identified
-  std::vector<int> measured;        ///< the measured states
+  const OdeModel* model = nullptr;        ///< its parameters are the ones identified
+  std::shared_ptr<const OdeModel> owned;  ///< the model, when the problem made it
+  std::vector<int> measured;              ///< the measured states
   std::vector<OeSeries> series;
 };
 
@@ -53,11 +55,20 @@ struct OeProblem {
 /// torque of each sample period held (zero-order hold) with the recording's input uncertainty
 /// plus the arm's model error `model_error[0]`, and a disturbance torque w2 in
 /// +-model_error[1] on the pendulum (FurutaPendulumDisturbed); window starts from the filters'
-/// bounds on q and dq. Throws std::invalid_argument for a voltage actuator (its torque depends
-/// on the arm speed, which the tube's input cannot carry).
+/// bounds on q and dq. For a voltage actuator (all recordings the same motor constants) the
+/// model is the pendulum driven through its DC motor, tau = kt (V - km y2) / Rm, with the
+/// voltage as input (the arm's model error enters as a voltage of model_error[0] Rm / kt).
+/// Throws std::invalid_argument for recordings that mix actuators or motor constants.
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
                               const std::vector<double>& model_error);
+
+/// The same for recordings read from their first sample, with the given initial state box (n)
+/// for every recording (e.g. released at rest): no filtering is needed, and no sample is
+/// dropped. The box is intersected with the first readings.
+OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& recordings,
+                                         const std::vector<Interval>& y0,
+                                         const std::vector<double>& model_error);
 
 struct OutputErrorOptions {
   /// Window lengths (s), tried in this order: the next one once a pass stops shrinking the box.

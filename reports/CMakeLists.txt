@@ -4,6 +4,7 @@ add_library(vnmpc_reports STATIC
   tables.cpp
   plot.cpp
   control_report.cpp
+  coverage_report.cpp
 )
 add_library(vnmpc::reports ALIAS vnmpc_reports)
 target_include_directories(vnmpc_reports PUBLIC ${PROJECT_SOURCE_DIR})
@@ -20,6 +21,7 @@ add_executable(vnmpc
   cli/cmd_generate.cpp
   cli/cmd_identify.cpp
   cli/cmd_control.cpp
+  cli/cmd_coverage.cpp
   cli/bench_control.cpp
 )
 target_compile_definitions(vnmpc PRIVATE VNMPC_VERSION="${PROJECT_VERSION}"

@@ -40,6 +40,12 @@ Subcommand add_dsp(CLI::App& root);
 Subcommand add_generate(CLI::App& root);
 Subcommand add_identify(CLI::App& root);
 Subcommand add_control(CLI::App& root);
+Subcommand add_coverage(CLI::App& root);
+
+/// The model-error torques (arm, pendulum; N*m) for tubes of a parameter set: `given`
+/// ("a" or "a,b") if not empty, else the ones recorded in the parameter file by identify,
+/// else 0. Throws UsageError for a malformed `given`.
+std::vector<double> model_error_of(const std::string& params_spec, const std::string& given);
 
 /// The validated integrator's options shared by `simulate` and `bench`: --order, --flow,
 /// --thin-order, --abs-tol, --rel-tol (writing into `options`, which must outlive `app`).

@@ -135,16 +135,10 @@ int run_identify(IdentifyOptions o) {
     std::vector<const Recording*> rp;
     std::vector<const DerivativeEstimate*> ep;
     for (std::size_t r = 0; r < recs.size(); ++r) {
-      if (recs[r].meta.actuator == ActuatorKind::kVoltage) continue;
       rp.push_back(&recs[r]);
       ep.push_back(&ests[r]);
     }
-    if (rp.empty()) {
-      oe_note =
-          "output error skipped: every recording has a voltage actuator, whose torque "
-          "depends on the arm speed (not yet carried by the tubes); the box is the IDM's";
-      status("identify: " + oe_note);
-    } else {
+    {
       const ParamBox start = o.method == "oe" ? prior : idm_hull;
       // The disturbance torques of output error: with --model-error auto, the smallest of
       // 0, 1, 2, 4, ... mN*m on the arm (an eighth of it on the pendulum) for which a short

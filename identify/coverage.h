@@ -1,0 +1,61 @@
+#pragma once
+// Coverage rates (paper Table 2, SPEC §5): does the identified model explain recordings it was
+// not fitted on? A validated tube of the model (every parameter in the box, the recorded input
+// as an interval per sample period plus the model-error torques) is run from the measured
+// initial state box, and each measured angle's interval is checked against the tube's box at
+// its sample time:
+//   N_t = samples whose time the tube reached, N_q = those whose reading interval meets the
+//   tube's box of the measured component; coverage = N_q / N_t (100 % for a sound tube of a
+//   model that generated the data).
+// Paper mode: one tube over the whole recording; where it cannot be validated, the parameter
+// box is bisected and the pieces' tubes are joined (a sample is covered if some piece covers
+// it; the joint tube reaches as far as its shortest piece). Horizon mode: a tube of length H
+// restarted from the measured state box every H seconds (the premise of the NMPC).
+
+#include <string>
+#include <vector>
+
+#include "identify/output_error.h"
+#include "model/validated_integrator.h"
+
+namespace vnmpc {
+
+struct CoverageOptions {
+  /// 0: paper mode (one tube); otherwise the restart period and length (s).
+  double horizon = 0.0;
+  /// The component whose coverage is counted (an index into OeProblem::measured).
+  int counted = 1;
+  /// Paper mode: at most this many parameter pieces, and seconds in all.
+  int max_pieces = 32;
+  double max_seconds = 60.0;
+  ValidatedIntegratorOptions integrator = default_integrator();
+  /// The output-error integrator with the remainder of the last 64 steps kept as symbols: with
+  /// the initial state as symbols of its own (always, here) a 1 %-of-the-paper box swings for 4 s
+  /// instead of stopping near 1 s.
+  static ValidatedIntegratorOptions default_integrator();
+  std::string validate() const;
+};
+
+struct CoverageResult {
+  std::string source;
+  long n_t = 0, n_q = 0;
+  double coverage_percent = 0.0;
+  /// How far the tube got (paper mode; the series' end in horizon mode), and its start.
+  double t_start = 0.0, t_reached = 0.0, t_end = 0.0;
+  int pieces = 0;           ///< parameter pieces (paper mode)
+  int restarts = 0;         ///< horizon tubes (horizon mode)
+  int failed_restarts = 0;  ///< horizon tubes cut short (their samples past the cut not counted)
+  long samples = 0;  ///< samples after the start (N_t / samples: the share the tubes reached)
+  double horizon = 0.0;
+  double seconds = 0.0;
+  /// Per sample: time, reading interval of the counted component, and the tube's enclosure of
+  /// it (empty where the tube did not reach), for plots.
+  std::vector<double> t;
+  std::vector<Interval> reading, tube;
+};
+
+/// Coverage of every series of `problem` with the parameter box `params`.
+std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector<Interval>& params,
+                                     const CoverageOptions& options);
+
+}  // namespace vnmpc

@@ -1,0 +1,192 @@
+// vnmpc coverage: Table 2 rows (SPEC §5), coverage of recordings by the validated tubes of an
+// identified model.
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/recording.h"
+#include "identify/coverage.h"
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
+#include "reports/cli/cli_common.h"
+#include "reports/coverage_report.h"
+#include "reports/output_files.h"
+#include "reports/tables.h"
+
+namespace vnmpc::cli {
+
+namespace {
+
+struct CoverageCliOptions {
+  std::string params = "paper";
+  std::vector<std::string> recordings;
+  std::string format = "spec";
+  double encoder_cpr = 0.0;
+  double horizon = 0.0;
+  bool json = false;
+  std::string png;
+  std::string model_error;
+  std::string y0;
+  CoverageOptions coverage;
+};
+
+int run_coverage(const CoverageCliOptions& o) {
+  FurutaPendulum model;
+  const ParameterSet params = load_parameter_set(o.params, model);
+  const std::vector<double> error = model_error_of(o.params, o.model_error);
+  CoverageOptions copt = o.coverage;
+  copt.horizon = o.horizon;
+  if (const std::string why = copt.validate(); !why.empty()) throw UsageError(why);
+  std::vector<Interval> y0;
+  if (!o.y0.empty()) {
+    if (o.horizon > 0.0)
+      throw UsageError(
+          "--y0 is for one tube (no --horizon): the restarts start from the filters' bounds");
+    y0 = parse_box(o.y0, 4, "--y0");
+  }
+  std::vector<Recording> recs;
+  std::vector<DerivativeEstimate> ests;
+  for (const auto& path : o.recordings) {
+    Recording rec = load_recording(path, o.format);
+    if (o.encoder_cpr > 0.0) rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
+    if (o.y0.empty()) ests.push_back(estimate_derivatives(rec));
+    recs.push_back(std::move(rec));
+  }
+  std::vector<reports::CoverageRow> rows;
+  nlohmann::json out = {{"recordings", nlohmann::json::array()}};
+  for (std::size_t r = 0; r < recs.size(); ++r) {
+    const OeProblem problem = y0.empty() ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, error)
+                                         : pendulum_oe_problem_from_start({&recs[r]}, y0, error);
+    status("coverage: " + recs[r].source +
+           (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
+    const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
+    // One row per recording: its series joined.
+    reports::CoverageRow row;
+    row.source = recs[r].source;
+    for (const auto& c : res) {
+      row.n_t += c.n_t;
+      row.n_q += c.n_q;
+      row.samples += c.samples;
+      row.pieces = std::max(row.pieces, c.pieces);
+      row.seconds += c.seconds;
+      row.series.push_back(c);
+    }
+    row.t_reached = res.empty() ? 0.0 : res.front().t_reached;
+    row.t_start = res.empty() ? 0.0 : res.front().t_start;
+    row.t_end = res.empty() ? 0.0 : res.back().t_end;
+    row.horizon = o.horizon;
+    row.coverage_percent = row.n_t > 0 ? 100.0 * static_cast<double>(row.n_q) / row.n_t : 0.0;
+    out["recordings"].push_back({{"file", row.source},
+                                 {"n_t", row.n_t},
+                                 {"n_q", row.n_q},
+                                 {"samples", row.samples},
+                                 {"coverage_percent", row.coverage_percent},
+                                 {"t_start", row.t_start},
+                                 {"t_reached", row.t_reached},
+                                 {"t_end", row.t_end},
+                                 {"pieces", row.pieces},
+                                 {"horizon", o.horizon},
+                                 {"seconds", row.seconds}});
+    rows.push_back(std::move(row));
+  }
+  if (o.json) {
+    std::cout << out.dump(2) << '\n';
+  } else {
+    std::cout << reports::coverage_table(rows, o.horizon > 0.0);
+  }
+  if (!o.png.empty()) {
+    std::vector<std::filesystem::path> inputs(o.recordings.begin(), o.recordings.end());
+    inputs.push_back(o.params);
+    reports::OutputSet files(inputs);
+    for (const auto& row : rows) {
+      const std::string stem = std::filesystem::path(row.source).stem().string();
+      const auto png = reports::coverage_figure(
+          row, {}, stem + ": measured y3 and the tube of '" + o.params + "'");
+      files.add(std::filesystem::path(o.png) / ("coverage_" + stem + ".png"),
+                std::string(png.begin(), png.end()));
+    }
+    files.commit();
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::vector<double> model_error_of(const std::string& params_spec, const std::string& given) {
+  if (!given.empty()) {
+    std::vector<double> e;
+    std::stringstream ss(given);
+    std::string part;
+    while (std::getline(ss, part, ',')) {
+      try {
+        std::size_t used = 0;
+        e.push_back(std::stod(part, &used));
+        if (used != part.size() || !(e.back() >= 0.0)) throw std::invalid_argument(part);
+      } catch (const std::exception&) {
+        throw UsageError("--model-error: expected one or two numbers >= 0 (N*m), got '" + given +
+                         "'");
+      }
+    }
+    if (e.size() == 1) e.push_back(e[0]);
+    if (e.size() != 2) throw UsageError("--model-error: expected arm,pendulum (N*m)");
+    return e;
+  }
+  // The disturbance torques identify used for output error, else its IDM allowance, else 0.
+  if (params_spec == "paper") return {0.0, 0.0};
+  std::ifstream in(params_spec);
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return {0.0, 0.0};
+  auto pair_of = [](const nlohmann::json& x) -> std::vector<double> {
+    if (x.is_object() && x.contains("arm") && x.contains("pendulum") && x["arm"].is_number() &&
+        x["pendulum"].is_number())
+      return {x["arm"].get<double>(), x["pendulum"].get<double>()};
+    return {};
+  };
+  if (j.contains("output_error") && j["output_error"].contains("disturbance_torque")) {
+    auto v = pair_of(j["output_error"]["disturbance_torque"]);
+    if (!v.empty()) return v;
+  }
+  if (j.contains("model_error")) {
+    auto v = pair_of(j["model_error"]);
+    if (!v.empty()) return v;
+  }
+  return {0.0, 0.0};
+}
+
+Subcommand add_coverage(CLI::App& root) {
+  auto o = std::make_shared<CoverageCliOptions>();
+  CLI::App* app = root.add_subcommand(
+      "coverage", "Coverage of recordings by the validated tubes of a parameter set (Table 2)");
+  app->add_option("--params", o->params, "Parameter set: JSON file or 'paper'")
+      ->capture_default_str();
+  app->add_option("recordings", o->recordings, "Recordings")->required();
+  app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
+  app->add_option("--encoder-cpr", o->encoder_cpr, "Encoder counts per revolution");
+  app->add_option("--horizon", o->horizon,
+                  "Restart a tube of this length (s) from the measured state every H seconds "
+                  "(0: one tube over the recording)")
+      ->capture_default_str();
+  app->add_flag("--json", o->json, "JSON instead of the Markdown table");
+  app->add_option("--png", o->png, "Folder for one figure per recording");
+  app->add_option("--model-error", o->model_error,
+                  "Disturbance torques arm,pendulum (N*m); default: from the parameter file");
+  app->add_option("--y0", o->y0,
+                  "One tube from the first sample with this initial box (e.g. released at rest: "
+                  "0,0,-1.7453:-1.7443,0), intersected with the first readings; default: from the "
+                  "first filtered sample, speeds from the filters' bounds");
+  app->add_option("--max-pieces", o->coverage.max_pieces,
+                  "One tube: at most this many parameter pieces")
+      ->capture_default_str();
+  app->add_option("--max-seconds", o->coverage.max_seconds,
+                  "One tube: time limit per recording (s)")
+      ->capture_default_str();
+  return {app, [o] { return run_coverage(*o); }};
+}
+
+}  // namespace vnmpc::cli
