@@ -9,12 +9,17 @@ std::string tube_csv(const OdeModel& model, const Tube& tube) {
   std::ostringstream out;
   out << "t_lo,t_hi";
   for (const auto& s : model.states()) out << ',' << s.name << "_lo," << s.name << "_hi";
+  for (const auto& s : model.states()) out << ',' << s.name << "_end_lo," << s.name << "_end_hi";
   out << '\n';
   for (const auto& step : tube.steps) {
     // Times are the doubles of the tube (17 digits read back to them exactly); state bounds
     // are printed outward.
     out << fmt(step.t_lo, 17) << ',' << fmt(step.t_hi, 17);
     for (const auto& box : step.all) {
+      out << ',' << format_bound(box.lo(), false) << ',' << format_bound(box.hi(), true);
+    }
+    for (std::size_t i = 0; i < step.all.size(); ++i) {
+      const Interval& box = i < step.end.size() ? step.end[i] : step.all[i];
       out << ',' << format_bound(box.lo(), false) << ',' << format_bound(box.hi(), true);
     }
     out << '\n';

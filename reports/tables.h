@@ -10,7 +10,8 @@
 namespace vnmpc::reports {
 
 /// TUBE.csv (SPEC §7): header t_lo,t_hi,<state>_lo,<state>_hi,... and one row per step with the
-/// box enclosing the solution for all t in [t_lo, t_hi]; bounds printed outward.
+/// box enclosing the solution for all t in [t_lo, t_hi], then <state>_end_lo,<state>_end_hi,...:
+/// the (much thinner) enclosure at t_hi; bounds printed outward.
 std::string tube_csv(const OdeModel& model, const Tube& tube);
 
 /// A Markdown table from a header and rows of cells.

@@ -24,6 +24,7 @@ struct SimulateOptions {
   double input_uncertainty = 0.0;
   double t_end = 0.0;
   double control_step = 0.0;
+  std::vector<double> times;
   std::string out;
   ValidatedIntegratorOptions integrator;
 };
@@ -71,6 +72,26 @@ int run_simulate(const SimulateOptions& o) {
     }
   }
 
+  // Requested times split the segments, so that the enclosure at each is a step's end box.
+  std::vector<double> times = o.times;
+  std::sort(times.begin(), times.end());
+  for (double t : times) {
+    if (!(t > 0.0) || !(t <= o.t_end))
+      throw UsageError("--times: expected times in (0, --t-end], got " + reports::fmt(t, 6));
+  }
+  for (double t : times) {
+    for (std::size_t j = 0; j < seg_end.size(); ++j) {
+      const double begin = j == 0 ? 0.0 : seg_end[j - 1];
+      if (t > begin && t < seg_end[j]) {
+        seg_end.insert(seg_end.begin() + static_cast<long>(j), t);
+        seg_input.insert(seg_input.begin() + static_cast<long>(j), seg_input[j]);
+        break;
+      }
+    }
+  }
+  // (A split segment keeps one unknown input value only if the input is not per control step;
+  // with --control-step each step already has its own, and a split inside a step would give
+  // the two parts independent values: a superset, still sound.)
   ValidatedIntegrator integrator(model, o.integrator);
   SetState state = integrator.initial(y0, params.values);
   Tube tube;
@@ -85,6 +106,15 @@ int run_simulate(const SimulateOptions& o) {
     if (!s.ok()) {
       total = s;
       break;
+    }
+  }
+  // Rows for the requested times: the enclosure at t (t_lo = t_hi = t).
+  for (double t : times) {
+    for (const auto& st : tube.steps) {
+      if (st.t_hi == t) {
+        tube.steps.push_back({t, t, st.end, st.end});
+        break;
+      }
     }
   }
   reports::OutputSet out({o.input, o.params});
@@ -119,6 +149,9 @@ Subcommand add_simulate(CLI::App& root) {
                   "With --tau: the input takes its own unknown value in the box on each step of "
                   "this length (s)");
   app->add_option("--t-end", o->t_end, "End time (s)")->required();
+  app->add_option("--times", o->times,
+                  "Also write the enclosure at these times (rows with t_lo = t_hi = t)")
+      ->delimiter(',');
   app->add_option("--out", o->out, "Output TUBE.csv")->required();
   add_integrator_options(*app, o->integrator);
   return {app, [o] { return run_simulate(*o); }};

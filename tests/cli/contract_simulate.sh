@@ -1,6 +1,6 @@
 # Sourced by cli_contract.sh: vnmpc simulate and vnmpc bench.
 expect 0 "simulate B1p-like" -- "$vnmpc" -q simulate --params paper --y0 0,0,-1.7453:-1.7443,0 --tau 0 --t-end 0.05 --out "$tmp/tube.csv"
-head -1 "$tmp/tube.csv" | grep -qx "t_lo,t_hi,y1_lo,y1_hi,y2_lo,y2_hi,y3_lo,y3_hi,y4_lo,y4_hi" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: TUBE.csv header"; }
+head -1 "$tmp/tube.csv" | grep -qx "t_lo,t_hi,y1_lo,y1_hi,y2_lo,y2_hi,y3_lo,y3_hi,y4_lo,y4_hi,y1_end_lo,y1_end_hi,y2_end_lo,y2_end_hi,y3_end_lo,y3_end_hi,y4_end_lo,y4_end_hi" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: TUBE.csv header"; }
 [ "$(wc -l <"$tmp/tube.csv")" -gt 2 ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: TUBE.csv rows"; }
 expect 2 "simulate bad y0" -- "$vnmpc" simulate --y0 0,0,x,0 --tau 0 --t-end 1 --out "$tmp/bad.csv"
 expect_one_line "simulate bad y0"
@@ -25,3 +25,7 @@ grep -q '"problem":"B3"' "$tmp/out" && passed=$((passed + 1)) || { failed=$((fai
 expect 0 "simulate mean-value flow" -- "$vnmpc" -q simulate --params paper --y0 0,0,-1.7453:-1.7443,0 --tau 0 --t-end 0.05 --flow mean-value --out "$tmp/tube_mv.csv"
 expect 2 "simulate bad flow" -- "$vnmpc" simulate --y0 0,0,0,0 --tau 0 --t-end 1 --flow taylor --out "$tmp/bad.csv"
 expect_one_line "simulate bad flow"
+printf '{"model": "furuta-pendulum", "parameters": {"mu1": [0.001094679, 0.001094679], "mu2": [0.00249528, 0.00249528], "mu3": [0.000803, 0.000803], "mu4": [0.00123035, 0.00123035], "mug": [0.073447, 0.073447], "fv1": [0.086516, 0.086516], "fv2": [0.000814, 0.000814]}}\n' >"$tmp/mid.json"
+# B1p's end box at 4 s (a --times row) is thinner than 1e-11 in y3.
+expect 0 "simulate B1p with --times" -- "$vnmpc" -q simulate --params "$tmp/mid.json" --y0 0,0,-1.7453292519943295,0 --tau 0 --t-end 4 --times 1,4 --out "$tmp/b1p.csv"
+awk -F, '$1 == 4 && $2 == 4 { w = $16 - $15; ok = (w >= 0 && w <= 1e-11) } END { exit ok ? 0 : 1 }' "$tmp/b1p.csv" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: B1p end box at 4 s wider than 1e-11"; }
