@@ -5,6 +5,7 @@ add_library(vnmpc_reports STATIC
   plot.cpp
   control_report.cpp
   coverage_report.cpp
+  identification.cpp
 )
 add_library(vnmpc::reports ALIAS vnmpc_reports)
 target_include_directories(vnmpc_reports PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,5 +1,7 @@
 #include "reports/cli/cli_common.h"
 
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 
@@ -14,6 +16,30 @@ void status(const std::string& line) {
 }
 
 void set_quiet(bool quiet) { g_quiet = quiet; }
+
+void status_inline(const std::string& line) {
+  if (!g_quiet) std::cerr << '\r' << line << "\x1b[K" << std::flush;
+}
+
+void status_inline_end() {
+  if (!g_quiet) std::cerr << '\n';
+}
+
+std::string bundled_data_dir() {
+  if (const char* env = std::getenv("VNMPC_DATA"); env != nullptr && *env != '\0') return env;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed =
+        exe.parent_path().parent_path() / "share" / "vnmpc" / "data";
+    if (std::filesystem::exists(installed / "identification.csv", ec)) return installed.string();
+  }
+#ifdef VNMPC_SOURCE_DIR
+  return std::string(VNMPC_SOURCE_DIR) + "/data";
+#else
+  return "data";
+#endif
+}
 
 std::vector<Interval> parse_box(const std::string& text, std::size_t count,
                                 const std::string& flag) {

@@ -58,6 +58,14 @@ std::vector<vnmpc::Interval> parse_box(const std::string& text, std::size_t coun
 
 /// A progress or status line on standard error (suppressed by --quiet).
 void status(const std::string& line);
+/// The same, rewriting the current terminal line (for a progress bar); status_inline_end() ends
+/// it with a newline.
+void status_inline(const std::string& line);
+void status_inline_end();
+
+/// The folder of the bundled recordings: $VNMPC_DATA if set, else <prefix>/share/vnmpc/data
+/// beside the installed program, else the source tree's data/ (a build-tree run).
+std::string bundled_data_dir();
 void set_quiet(bool quiet);
 
 }  // namespace vnmpc::cli

@@ -28,7 +28,7 @@ struct BenchOptions {
   ValidatedIntegratorOptions integrator;
   bool max_step_given = false;
   RefineOptions refine{0.05, 2000, 60.0};
-  ControllerBenchOptions controller{1.0, std::string(VNMPC_SOURCE_DIR) + "/data", 200};
+  ControllerBenchOptions controller{1.0, bundled_data_dir(), 200};
 };
 
 // B4/r's largest step unless --max-step says otherwise: with 0.002 s instead of 0.1 s every

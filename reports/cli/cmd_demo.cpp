@@ -7,17 +7,25 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "filters/derivative_pipeline.h"
 #include "filters/recording.h"
+#include "identify/coverage.h"
 #include "identify/idm_data.h"
 #include "identify/lsmi.h"
+#include "identify/output_error.h"
 #include "identify/sivia.h"
 #include "model/benchmark_problems.h"
 #include "model/furuta_pendulum.h"
 #include "model/interval.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
+#include "nmpc/closed_loop.h"
 #include "reports/cli/cli_common.h"
+#include "reports/control_report.h"
+#include "reports/coverage_report.h"
+#include "reports/identification.h"
 #include "reports/output_files.h"
 #include "reports/plot.h"
 #include "reports/tables.h"
@@ -28,7 +36,23 @@ namespace {
 
 struct DemoOptions {
   std::string out = "vnmpc-demo";
-  std::string data = std::string(VNMPC_SOURCE_DIR) + "/data";
+  std::string data = "bundled";
+  std::string data_dir;
+};
+
+/// What the demo runs on: training and validation recordings, and the truth where known.
+struct DemoData {
+  bool qube = false;
+  std::string description;
+  std::vector<Recording> train, validation;
+  std::vector<std::string> validation_names;
+  std::vector<double> truth;
+};
+
+/// Progress: on a terminal one line per stage that updates in place (a bar of the stages done
+/// and the latest message); otherwise plain lines.
+struct Progress {
+  std::function<void(const std::string&)> line;
 };
 
 struct StageResult {
@@ -39,20 +63,6 @@ struct StageResult {
 
 std::string to_bytes(const std::vector<unsigned char>& v) {
   return std::string(v.begin(), v.end());
-}
-
-StageResult interval_stage() {
-  StageResult r{"interval arithmetic", true, {}};
-  std::ostringstream md;
-  const Interval tenth = Interval::decimal("0.1");
-  const Interval sum = tenth + tenth + tenth;
-  md << "Rigorous outward rounding (round-to-nearest plus outward ulp steps, MPFI-checked).\n\n"
-     << "- 0.1 as an interval: `" << to_string(tenth) << "`\n"
-     << "- 0.1 + 0.1 + 0.1 = `" << to_string(sum)
-     << "` (contains 0.3: " << (sum.contains(0.3) ? "yes" : "no") << ")\n"
-     << "- pi = `" << to_string(pi()) << "`, sin(pi) = `" << to_string(sin(pi())) << "`\n";
-  r.markdown = md.str();
-  return r;
 }
 
 // A validated tube of the paper's pendulum (box midpoints, free swing from -100 deg, 4 s) and
@@ -144,35 +154,35 @@ double median_width(const std::vector<Interval>& v) {
 
 // The filter chain on the bundled identification recording (and on one real QUBE recording when
 // shared/data is beside the checkout).
-StageResult filter_stage(const std::string& data_dir, reports::OutputSet& out,
+StageResult filter_stage(const DemoData& d, reports::OutputSet& out,
                          const std::filesystem::path& dir) {
   StageResult r{"filters (Butterworth, Parks-McClellan)", true, {}};
   std::vector<std::vector<std::string>> rows;
   std::vector<std::pair<std::string, Recording>> recs;
-  recs.emplace_back("data/identification.csv (synthetic, 500 Hz)",
-                    read_recording(data_dir + "/identification.csv"));
-  const std::string qube = data_dir + "/../../shared/data/qube-servo2/train/fall1Velocity.csv";
-  if (std::filesystem::exists(qube))
-    recs.emplace_back("QUBE-Servo 2 fall1 (real, 100 Hz)", import_qube_servo2(qube));
+  recs.emplace_back(d.train.front().source, d.train.front());
+  recs.emplace_back(d.validation.front().source, d.validation.front());
   for (const auto& [label, rec] : recs) {
     const DerivativeEstimate e = estimate_derivatives(rec);
-    rows.push_back({label, std::to_string(e.t.size()), std::to_string(e.dropped),
-                    reports::fmt(median_width(e.y3.q), 3), reports::fmt(median_width(e.y3.dq), 3),
-                    reports::fmt(median_width(e.y3.ddq), 3),
-                    reports::fmt(e.gain_q, 3) + ", " + reports::fmt(e.gain_dq, 3) + ", " +
-                        reports::fmt(e.gain_ddq, 3)});
+    rows.push_back(
+        {label, reports::fmt(e.fs, 4) + " Hz, " + std::to_string(e.differentiator.size()) + " taps",
+         std::to_string(e.t.size()), std::to_string(e.dropped),
+         reports::fmt(median_width(e.y3.q), 3), reports::fmt(median_width(e.y3.dq), 3),
+         reports::fmt(median_width(e.y3.ddq), 3),
+         reports::fmt(e.gain_q, 3) + ", " + reports::fmt(e.gain_dq, 3) + ", " +
+             reports::fmt(e.gain_ddq, 3)});
   }
   // Figure: the pendulum speed with its bounds over two seconds of the bundled recording.
   {
     const DerivativeEstimate e = estimate_derivatives(recs.front().second);
+    const double t_mid = e.t.empty() ? 0.0 : e.t[e.t.size() / 2];
     reports::Figure fig;
-    fig.title = "data/identification.csv: pendulum speed dy3 with its bounds";
+    fig.title = recs.front().first + ": pendulum speed dy3 with its bounds";
     fig.x_label = "t (s)";
     fig.y_label = "dy3 (rad/s)";
     reports::Band band{"bound (quantisation + allowance)", {}, {}, {}, {255, 127, 14}};
     reports::Series mid{"estimate", {}, {}, {31, 119, 180}, 1};
     for (std::size_t k = 0; k < e.t.size(); ++k) {
-      if (e.t[k] < 2.0 || e.t[k] > 4.0) continue;
+      if (e.t[k] < t_mid - 1.0 || e.t[k] > t_mid + 1.0) continue;
       band.x.push_back(e.t[k]);
       band.lo.push_back(e.y3.dq[k].lo());
       band.hi.push_back(e.y3.dq[k].hi());
@@ -184,124 +194,390 @@ StageResult filter_stage(const std::string& data_dir, reports::OutputSet& out,
     out.add(dir / "filter_dy3.png", to_bytes(reports::render_png(fig)));
   }
   std::ostringstream md;
-  md << "8th-order Butterworth (zero phase, equal to scipy's sosfiltfilt to 2e-14), then a 31-tap "
-        "Parks-McClellan differentiator applied twice; each value carries its quantisation bound "
-        "(propagated through the filters) plus the declared approximation allowance.\n\n"
+  md << "8th-order Butterworth (zero phase, equal to scipy's sosfiltfilt to 2e-14), then a "
+        "Parks-McClellan differentiator (its length from the sampling rate: the gain on a 1-3 Hz "
+        "motion within 1e-4 of 1 from 100 Hz to 2 kHz) applied twice; each value carries its "
+        "quantisation bound (propagated through the filters) plus the declared approximation "
+        "allowance.\n\n"
      << reports::markdown_table(
-            {"recording", "samples kept", "dropped at ends", "median w(y3)", "median w(dy3)",
-             "median w(ddy3)", "quantisation gains q, dq, ddq"},
+            {"recording", "rate, differentiator", "samples kept", "dropped at ends", "median w(y3)",
+             "median w(dy3)", "median w(ddy3)", "quantisation gains q, dq, ddq"},
             rows);
   md << "\n![dy3 with bounds](filter_dy3.png)\n";
   r.markdown = md.str();
   return r;
 }
 
-// SIVIA and LSMI on the bundled identification recording, compared with its truth file.
-StageResult identification_stage(const std::string& data_dir, reports::OutputSet& out,
-                                 const std::filesystem::path& dir) {
-  StageResult r{"identification (SIVIA, LSMI)", true, {}};
+// Identification on the bundled recording (LSMI, IDM + SIVIA, output error), Table 1 beside the
+// paper's, checked against the recording's truth file.
+StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
+                                 const std::filesystem::path& dir,
+                                 reports::IdentificationResult& id, const Progress& progress) {
+  StageResult r{"identification (Table 1)", true, {}};
   FurutaPendulum model;
-  const Recording rec = read_recording(data_dir + "/identification.csv");
-  IdmData data;
-  append_pendulum_idm(rec, estimate_derivatives(rec), data);
-  const LsmiResult lsmi = lsmi_pendulum(data);
+  std::vector<DerivativeEstimate> ests;
+  for (const auto& rec : d.train) ests.push_back(estimate_derivatives(rec));
   ParamBox prior;
   for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
-  SiviaOptions so;
-  so.max_seconds = 2.0;  // the hull is exact after the first box; the rest refines the paving
-  so.eps = {0.002, 0.0005};
-  SiviaSummary summary;
-  const Paving paving = sivia(data, prior, so, summary);
-  const ParamBox hull = paving.hull();
-  const ParameterSet truth = load_parameter_set(data_dir + "/identification.truth.json", model);
-  const ParameterSet paper = paper_parameters();
-  std::vector<std::vector<std::string>> rows;
-  for (std::size_t j = 0; j < data.param_names.size(); ++j) {
-    rows.push_back({data.param_names[j], hull.empty() ? "empty" : to_string(hull[j], 4),
-                    hull.empty() ? "-" : (hull[j].contains(truth.values[j].mid()) ? "yes" : "NO"),
-                    reports::fmt(lsmi.p[j], 5),
-                    reports::fmt(100 * (lsmi.p[j] / truth.values[j].mid() - 1), 3) + " %",
-                    reports::fmt(truth.values[j].mid(), 5), to_string(paper.values[j], 4)});
-  }
+  reports::IdentificationSettings settings;
+  // Budgets in work, not seconds, so that two runs give the same tables.
+  settings.sivia.max_seconds = 1e9;
+  settings.sivia.max_boxes = 4000;
+  settings.oe.max_seconds = 1e9;
+  settings.oe.max_passes = d.qube ? 8 : 16;
+  id = reports::identify_pendulum(d.train, ests, prior, settings, progress.line);
+  for (const auto& [name, png] : id.figures)
+    out.add(dir / name, std::string(png.begin(), png.end()));
+  out.add(dir / "sivia.json", id.sivia_json.dump(2) + "\n");
+  out.add(dir / "lsmi.json", id.lsmi_json.dump(2) + "\n");
+  out.add(dir / "table1.csv", id.table1_csv);
   std::ostringstream md;
-  md << "Inverse dynamic model on the filtered intervals of `data/identification.csv` ("
-     << data.rows.size()
-     << " rows), prior [0, 10 x paper upper bounds], model-error allowance 0.002 / 0.0005 N*m. "
-        "SIVIA: "
-     << to_string(summary.status) << " after " << summary.boxes_processed << " boxes in "
-     << reports::fmt(summary.seconds, 3) << " s.\n\n"
-     << reports::markdown_table(
-            {"p", "SIVIA hull", "truth inside", "LSMI", "LSMI error", "truth", "paper"}, rows)
-     << "\nEvery box is contracted to the exact hull of its feasible polytope (certified linear "
-        "programs), so the SIVIA hull is the exact one; it is wide because the pendulum equation "
-        "has no input: it fixes only the ratios of mu3, mu4, mug and fv2 (see README).\n";
-  {
-    // Projection of the paving on (mu2, fv1), with the LSMI estimate and the truth.
-    reports::Figure fig;
-    fig.title = "SIVIA paving projected on mu2 x fv1";
-    fig.x_label = "mu2 (kg m^2)";
-    fig.y_label = "fv1 (N m s/rad)";
-    reports::Boxes inside{"inside", {}, {44, 160, 44}, true};
-    reports::Boxes boundary{"boundary", {}, {255, 187, 120}, true};
-    for (const auto& b : paving.inside)
-      inside.boxes.push_back({b[1].lo(), b[1].hi(), b[5].lo(), b[5].hi()});
-    for (const auto& b : paving.boundary)
-      boundary.boxes.push_back({b[1].lo(), b[1].hi(), b[5].lo(), b[5].hi()});
-    fig.boxes = {boundary, inside};
-    auto cross = [](const std::string& label, double x, double y, double dx, double dy,
-                    reports::Color c) {
-      return reports::Series{label, {x - dx, x + dx, x, x, x}, {y, y, y, y - dy, y + dy}, c, 2};
-    };
-    const double dx = 0.02 * (hull.empty() ? 1e-3 : hull[1].width()),
-                 dy = 0.02 * (hull.empty() ? 0.1 : hull[5].width());
-    fig.series.push_back(cross("LSMI", lsmi.p[1], lsmi.p[5], dx, dy, {31, 119, 180}));
-    fig.series.push_back(
-        cross("truth", truth.values[1].mid(), truth.values[5].mid(), dx, dy, {214, 39, 40}));
-    out.add(dir / "paving_mu2_fv1.png", to_bytes(reports::render_png(fig)));
-    md << "\n![paving projection](paving_mu2_fv1.png)\n";
+  // Table 1 without its own heading (the report gives it one).
+  std::string table = id.table1_md;
+  table = table.substr(table.find('\n') + 1);
+  md << "**Table 1.** Identified inertial and frictional parameters: our guaranteed enclosure "
+        "(output error on the angles intersected with the inverse dynamic model), the LSMI point, "
+        "and the paper's Table 1 box; width ratios against the exact IDM polytope hull and "
+        "against the paper.\n"
+     << table;
+  if (!d.truth.empty()) {
+    std::vector<std::vector<std::string>> rows;
+    bool all = true;
+    for (std::size_t j = 0; j < d.truth.size(); ++j) {
+      const bool in = !id.hull.empty() && id.hull[j].contains(d.truth[j]);
+      all &= in;
+      rows.push_back({model.params()[j].name, reports::fmt(d.truth[j], 6), in ? "yes" : "NO",
+                      reports::fmt(100 * (id.lsmi.p[j] / d.truth[j] - 1), 3) + " %"});
+    }
+    md << "\nAgainst the truth of the synthetic recording (`identification.truth.json`, never "
+          "read by identification): every true parameter inside the enclosure: "
+       << (all ? "yes" : "NO") << ".\n\n"
+       << reports::markdown_table({"p", "truth", "inside", "LSMI error"}, rows);
   }
+  md << "\n![paving mu4 x mug](paving_mu4_mug.png)\n";
   r.markdown = md.str();
-  out.add(dir / "table1_identification.md", md.str());
   return r;
 }
 
-std::vector<StageResult> not_built_stages() {
-  return {
-      {"coverage (Table 2)", false, {}},
-      {"validated NMPC", false, {}},
+// Table 2 and Fig. 3: coverage of the validation recordings by the tubes of the identified box,
+// of the LSMI point and of the paper's box.
+StageResult coverage_stage(const DemoData& d, const reports::IdentificationResult& id,
+                           reports::OutputSet& out, const std::filesystem::path& dir,
+                           const Progress& progress) {
+  StageResult r{"coverage (Table 2, Fig. 3)", true, {}};
+  FurutaPendulum model;
+  struct Set {
+    std::string name;
+    std::vector<Interval> p;
+    std::vector<double> error;
   };
+  std::vector<Set> sets;
+  if (!id.hull.empty())
+    sets.push_back({"IA (ours)", id.hull, id.oe_ran ? id.oe_error : id.model_error});
+  std::vector<Interval> lsmi;
+  for (double v : id.lsmi.p) lsmi.push_back(Interval(v));
+  sets.push_back({"LSMI", lsmi, {0.0, 0.0}});
+  if (!d.qube) sets.push_back({"paper's box", paper_parameters().values, {0.0, 0.0}});
+  CoverageOptions paper_mode;
+  paper_mode.max_pieces = 4;
+  paper_mode.max_seconds = 1e9;
+  CoverageOptions horizon_mode;
+  horizon_mode.horizon = 0.16;
+  const double paper_ia[] = {46, 61, 38, 25}, paper_lsmi[] = {41, 34, 20, 21};
+  std::vector<std::vector<std::string>> rows;
+  std::ostringstream csv;
+  csv << "recording,parameters,mode,n_t,samples,n_q,coverage_percent,tube_span_s,pieces\n";
+  for (std::size_t k = 0; k < d.validation.size(); ++k) {
+    const Recording& rec = d.validation[k];
+    const DerivativeEstimate est = estimate_derivatives(rec);
+    std::vector<reports::CoverageRow> one;  // paper mode per set, for the figure
+    for (const Set& set : sets) {
+      progress.line("demo: coverage of " + d.validation_names[k] + " by the " + set.name +
+                    " tubes");
+      auto row_of = [&](const std::vector<CoverageResult>& res, double horizon) {
+        reports::CoverageRow row;
+        row.source = rec.source;
+        row.horizon = horizon;
+        for (const auto& c : res) {
+          row.n_t += c.n_t;
+          row.n_q += c.n_q;
+          row.samples += c.samples;
+          row.pieces = std::max(row.pieces, c.pieces);
+          row.series.push_back(c);
+        }
+        row.t_start = res.front().t_start;
+        row.t_reached = res.front().t_reached;
+        row.t_end = res.back().t_end;
+        row.coverage_percent = row.n_t ? 100.0 * row.n_q / row.n_t : 0.0;
+        return row;
+      };
+      reports::CoverageRow paper_row;
+      if (!d.qube) {
+        // Released at rest: angles from the first readings, speeds 0 (the paper's scenarios).
+        const std::vector<Interval> y0{Interval(-10.0, 10.0), Interval(0.0), Interval(-10.0, 10.0),
+                                       Interval(0.0)};
+        const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, set.error);
+        paper_row = row_of(coverage(p0, set.p, paper_mode), 0.0);
+      }
+      const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, set.error);
+      const reports::CoverageRow h_row = row_of(coverage(ph, set.p, horizon_mode), 0.16);
+      const std::string paper_pct = d.qube                    ? "-"
+                                    : set.name == "IA (ours)" ? reports::fmt(paper_ia[k], 3) + " %"
+                                    : set.name == "LSMI" ? reports::fmt(paper_lsmi[k], 3) + " %"
+                                                         : "-";
+      auto pct = [](const reports::CoverageRow& row) {
+        return row.n_t ? reports::fmt(row.coverage_percent, 4) + " % of " + std::to_string(row.n_t)
+                       : std::string("- (no sample reached)");
+      };
+      rows.push_back({d.validation_names[k], set.name, paper_pct, d.qube ? "-" : pct(paper_row),
+                      d.qube ? "-"
+                             : reports::fmt(paper_row.t_reached - paper_row.t_start, 3) + " of " +
+                                   reports::fmt(paper_row.t_end - paper_row.t_start, 3) + " s",
+                      pct(h_row) + " (" + std::to_string(h_row.n_t) + " of " +
+                          std::to_string(h_row.samples) + " reached)"});
+      for (const reports::CoverageRow* row :
+           std::vector<const reports::CoverageRow*>{&paper_row, &h_row}) {
+        if (row->series.empty()) continue;
+        csv << d.validation_names[k] << ',' << set.name << ','
+            << (row->horizon > 0 ? "horizon" : "one-tube") << ',' << row->n_t << ',' << row->samples
+            << ',' << row->n_q << ',' << reports::fmt(row->coverage_percent, 6) << ','
+            << reports::fmt(row->t_reached - row->t_start, 6) << ',' << row->pieces << '\n';
+      }
+      one.push_back(d.qube ? h_row : paper_row);
+    }
+    const std::string fig = "fig3_" + std::to_string(k + 1) + ".png";
+    const reports::CoverageRow empty;
+    const auto png = reports::coverage_figure(
+        one.front(), one.size() > 1 ? one[1] : empty,
+        "Fig. 3 " + d.validation_names[k] + ": measured y3, " + sets.front().name + " and " +
+            (sets.size() > 1 ? sets[1].name : std::string("")) + " tubes" +
+            (d.qube ? " (0.16 s restarts)" : ""),
+        sets.front().name + " tube", sets.size() > 1 ? sets[1].name + " tube" : "");
+    out.add(dir / fig, std::string(png.begin(), png.end()));
+  }
+  out.add(dir / "table2.csv", csv.str());
+  std::ostringstream md;
+  md << "**Table 2.** Degree of coverage between the model and the recordings: N_q / N_t, N_t the "
+        "samples the tube reached, N_q those whose reading interval meets the tube's y3 box. "
+     << (d.qube ? ""
+                : "One tube: from the first sample, released at rest, over the recording (4 s). ")
+     << "Horizon: a 0.16 s tube restarted from the measured state box every 0.16 s (the premise "
+        "of the controller). A sound tube of a model that made the data covers 100 %; the tubes "
+        "of a box stop where they cannot be validated, and the samples after that are not "
+        "counted.\n\n"
+     << reports::markdown_table(
+            {"recording", "parameters", "paper", "one tube", "tube span", "horizon 0.16 s"}, rows);
+  for (std::size_t k = 0; k < d.validation.size(); ++k)
+    md << "\n![Fig. 3 " << d.validation_names[k] << "](fig3_" << k + 1 << ".png)\n";
+  r.markdown = md.str();
+  return r;
+}
+
+// Figs. 4-5: the validated NMPC in closed loop, from hanging and from [149, 150] deg.
+StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationResult& id,
+                          reports::OutputSet& out, const std::filesystem::path& dir,
+                          const Progress& progress, std::vector<std::string>& summary_rows) {
+  StageResult r{"validated NMPC (Figs. 4-5)", true, {}};
+  FurutaPendulum model;
+  std::vector<Interval> point;
+  std::vector<double> plant;
+  for (double v : id.lsmi.p) {
+    point.push_back(Interval(v));
+    plant.push_back(v);
+  }
+  NmpcProblem problem = make_nmpc_problem(model, point, FurutaPendulumDynamics::state_limits(),
+                                          FurutaPendulumDynamics::input_limits(),
+                                          FurutaPendulumDynamics::upright_reference());
+  problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
+  problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
+  const Interval deg = pi() / Interval(180.0);
+  struct Scenario {
+    std::string name, file, figure;
+    std::vector<Interval> y0;
+  };
+  const std::vector<Scenario> scenarios{
+      {"from y3 = 0 (Fig. 4)",
+       "nmpc_from_0",
+       "Fig. 4",
+       {Interval(0.0), Interval(0.0), Interval(0.0), Interval(0.0)}},
+      {"from y3 in [149, 150] deg (Fig. 5)",
+       "nmpc_from_150",
+       "Fig. 5",
+       {Interval(0.0), Interval(0.0), hull(Interval(149.0) * deg, Interval(150.0) * deg),
+        Interval(0.0)}}};
+  std::vector<std::vector<std::string>> rows;
+  std::ostringstream md;
+  md << "The controller's model is the LSMI point of the identification above (the identified box "
+        "is too wide for a proof within 0.16 s: see docs/nmpc.md), the plant that same model read "
+        "through 8192-count encoders; Q = diag(0.1, 0.01, 1000, 0.1), R = 1, the LQR terminal "
+        "cost, "
+        "Np = 10, Tc = 16 ms, tol = 0.25 N m, the paper's limits. Every step is searched within a "
+        "budget of 200 one-period validated simulations (not seconds, so that two runs agree).\n\n";
+  for (const Scenario& sc : scenarios) {
+    progress.line("demo: closed loop " + sc.name);
+    NmpcOptions nopt;
+    ValidatedNmpc controller(problem, nopt);
+    GuaranteedObserver observer(model, point, {0, 2}, nopt.integrator);
+    ClosedLoopOptions c;
+    c.t_end = 1.0;
+    c.y0_box = sc.y0;
+    for (const auto& x : sc.y0) c.y0.push_back(x.mid());
+    const double step = 2 * M_PI / 8192;
+    c.encoders.measured = {0, 2};
+    c.encoders.step = {step, step};
+    const ClosedLoopResult res =
+        run_closed_loop(controller, observer, model_plant(model, plant), c);
+    reports::ControlRecord rec{&model, &problem, &res, plant};
+    for (auto& [name, png] : reports::control_figures(rec, sc.file + "_", sc.figure))
+      out.add(dir / name, std::string(png.begin(), png.end()));
+    out.add(dir / (sc.file + "_closed_loop.csv"), reports::closed_loop_csv(rec));
+    out.add(dir / (sc.file + "_summary.json"), reports::control_summary_json(rec).dump(2) + "\n");
+    const ClosedLoopSummary& s = res.summary;
+    rows.push_back({sc.name,
+                    s.reached_reference_at >= 0 ? reports::fmt(s.reached_reference_at, 3) + " s"
+                                                : "not reached",
+                    s.constraints_held ? "yes" : "NO",
+                    std::to_string(s.proved_steps) + " of " + std::to_string(s.steps),
+                    std::to_string(s.checks) + " checks, " +
+                        std::to_string(s.prediction_escapes + s.plan_escapes + s.box_escapes) +
+                        " escapes"});
+    summary_rows.push_back(sc.name + ": median " + reports::fmt(s.median_step_seconds * 1e3, 3) +
+                           " ms, max " + reports::fmt(s.max_step_seconds * 1e3, 3) +
+                           " ms per step");
+    md << "**" << sc.figure << ".** Validated NMPC " << sc.name
+       << ": (a) pendulum angle tubes with the reference band, (b) speed tubes, (c) the proved "
+          "input "
+          "intervals [u1] and the applied input.\n\n"
+       << "![" << sc.figure << "a](" << sc.file << "_control_angle.png)\n"
+       << "![" << sc.figure << "b](" << sc.file << "_control_speed.png)\n"
+       << "![" << sc.figure << "c](" << sc.file << "_control_input.png)\n\n";
+  }
+  std::ostringstream head;
+  head << reports::markdown_table(
+              {"scenario", "y3 in [pi - 0.1, pi + 0.1] from (paper: about 0.18 s)", "limits held",
+               "steps proved", "guarantee checks against the plant"},
+              rows)
+       << '\n';
+  r.markdown = md.str() + head.str();
+  return r;
+}
+DemoData load_data(const DemoOptions& o) {
+  DemoData d;
+  if (o.data == "bundled") {
+    const std::string dir = o.data_dir.empty() ? bundled_data_dir() : o.data_dir;
+    d.description = "the bundled synthetic recordings (" + dir + ")";
+    d.train.push_back(read_recording(dir + "/identification.csv"));
+    for (const char* s : {"a", "b", "c", "d"}) {
+      d.validation.push_back(read_recording(dir + "/scenario_" + s + ".csv"));
+      d.validation_names.push_back(std::string("(") + s + ")");
+    }
+    FurutaPendulum model;
+    for (const auto& x : load_parameter_set(dir + "/identification.truth.json", model).values)
+      d.truth.push_back(x.mid());
+    return d;
+  }
+  if (o.data != "qube-servo2")
+    throw UsageError("--data: expected bundled or qube-servo2, got '" + o.data + "'");
+  if (o.data_dir.empty())
+    throw UsageError(
+        "--data qube-servo2 needs --data-dir (the folder with train/ and validation/)");
+  d.qube = true;
+  d.description = "the Quanser QUBE-Servo 2 recordings in " + o.data_dir;
+  for (const std::string part : {"train", "validation"}) {
+    const std::filesystem::path folder = std::filesystem::path(o.data_dir) / part;
+    if (!std::filesystem::is_directory(folder))
+      throw UsageError(folder.string() + ": expected a folder of QUBE-Servo 2 recordings");
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(folder))
+      if (e.path().extension() == ".csv") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      (part == "train" ? d.train : d.validation).push_back(import_qube_servo2(f.string()));
+      if (part == "validation") d.validation_names.push_back(f.stem().string());
+    }
+  }
+  if (d.train.empty() || d.validation.empty())
+    throw UsageError(o.data_dir + ": expected recordings in train/ and validation/");
+  return d;
 }
 
 int run_demo(const DemoOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  std::vector<StageResult> stages;
-  reports::OutputSet out;
+  const DemoData d = load_data(options);
   const std::filesystem::path dir(options.out);
-  status("demo: interval arithmetic ...");
-  stages.push_back(interval_stage());
-  status("demo: filters on the bundled recording ...");
-  stages.push_back(filter_stage(options.data, out, dir));
-  status("demo: identification (LSMI, exact polytope hull, SIVIA limited to 2 s) ...");
-  stages.push_back(identification_stage(options.data, out, dir));
-  status("demo: validated simulation (B1p tube, B3 split in 8) ...");
-  stages.push_back(simulation_stage(out, dir));
-  for (auto& s : not_built_stages()) {
-    status("demo: " + s.name + ": not built yet, skipped");
-    stages.push_back(std::move(s));
-  }
+  std::vector<std::filesystem::path> inputs;
+  for (const auto* set : {&d.train, &d.validation})
+    for (const auto& rec : *set) inputs.push_back(rec.source);
+  reports::OutputSet out(inputs);
+  const bool tty = isatty(2) != 0;
+  const int total = 5;
+  int stage = 0;
+  std::string stage_name;
+  auto show = [&](const std::string& msg) {
+    if (!tty) {
+      status(msg);
+      return;
+    }
+    std::string bar(static_cast<std::size_t>(total), '.');
+    for (int i = 0; i < stage && i < total; ++i) bar[static_cast<std::size_t>(i)] = '#';
+    std::string text = "[" + bar + "] " + stage_name + ": " + msg;
+    if (text.size() > 110) text = text.substr(0, 107) + "...";
+    status_inline(text);
+  };
+  const Progress progress{show};
+  std::vector<StageResult> stages;
+  std::vector<std::pair<std::string, double>> times;
+  auto run_stage = [&](const std::string& name, auto&& body) {
+    stage_name = name;
+    show("...");
+    const auto t0 = std::chrono::steady_clock::now();
+    stages.push_back(body());
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    times.emplace_back(name, sec);
+    ++stage;
+    show("done in " + reports::fmt(sec, 3) + " s");
+    if (tty) status_inline_end();
+  };
+  reports::IdentificationResult id;
+  std::vector<std::string> control_times;
+  run_stage("filters", [&] { return filter_stage(d, out, dir); });
+  run_stage("identification", [&] { return identification_stage(d, out, dir, id, progress); });
+  run_stage("coverage", [&] { return coverage_stage(d, id, out, dir, progress); });
+  run_stage("validated NMPC",
+            [&] { return control_stage(d, id, out, dir, progress, control_times); });
+  run_stage("validated simulation vs peers", [&] { return simulation_stage(out, dir); });
 
   std::ostringstream md;
-  md << "# vnmpc demo report\n\n| stage | status |\n|---|---|\n";
-  for (const auto& s : stages)
-    md << "| " << s.name << " | " << (s.built ? "ran" : "not built yet") << " |\n";
-  for (const auto& s : stages) {
-    if (s.built) md << "\n## " << s.name << "\n\n" << s.markdown;
-  }
+  md << "# vnmpc demo report\n\n"
+     << "vnmpc " << VNMPC_VERSION << ", on " << d.description
+     << ". Reproduces and extends Fnadi & Alexandre dit Sandretto, *Experimental Validation of a "
+        "Guaranteed Nonlinear Model Predictive Control*, Algorithms 14(8):248, 2021.\n\n"
+     << "Settings: identification with `--method both --model-error auto` (margin 1.5), SIVIA "
+        "limited to 4000 boxes, output error to "
+     << (d.qube ? 8 : 16)
+     << " passes; coverage tubes with at most 4 parameter pieces; the validated NMPC with Np = "
+        "10, Tc = 16 ms, tol = 0.25 N m, a budget of 200 simulations per step. Every budget is "
+        "counted in work, not seconds: two runs give the same tables.\n\n"
+     << "| stage | seconds |\n|---|---|\n";
+  for (const auto& [name, sec] : times)
+    md << "| " << name << " | " << reports::fmt(sec, 3) << " |\n";
+  md << "\nTime per control step (NMPC and observer, this machine; the period is 16 ms): ";
+  for (std::size_t i = 0; i < control_times.size(); ++i) md << (i ? "; " : "") << control_times[i];
+  md << ".\n";
+  if (d.qube)
+    md << "\nThe QUBE-Servo 2 differs from the paper's pendulum: its input is the motor voltage "
+          "(the model drives the arm through tau = kt (V - km dy1) / Rm, kt = km = 0.042, Rm = "
+          "8.4), its encoders have 2048 counts per revolution and its angles are recorded rounded "
+          "to 1e-6 rad, its signs are y1 = -theta and y3 = pi - alpha (found from the data), it "
+          "samples at 100 Hz, and its parameters are about a tenth of the paper's (a smaller "
+          "pendulum): the ratios to the paper's Table 1 compare sizes, not accuracies. Control "
+          "runs in simulation on the identified model.\n";
+  for (const auto& s : stages) md << "\n## " << s.name << "\n\n" << s.markdown;
   out.add(dir / "report.md", md.str());
   out.commit();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  status("demo: wrote " + (dir / "report.md").string() + " in " + std::to_string(seconds) + " s");
+  status("demo: wrote " + (dir / "report.md").string() + " in " + reports::fmt(seconds, 3) + " s");
   return 0;
 }
 
@@ -312,8 +588,13 @@ Subcommand add_demo(CLI::App& root) {
   CLI::App* app = root.add_subcommand("demo", "Run the whole pipeline on the bundled data");
   app->add_option("--out", options->out, "Output folder for report.md and its figures")
       ->capture_default_str();
-  app->add_option("--data", options->data, "Folder of the bundled recordings")
+  app->add_option("--data", options->data,
+                  "bundled (the synthetic recordings in data/) or qube-servo2 (real recordings, "
+                  "with --data-dir)")
       ->capture_default_str();
+  app->add_option("--data-dir", options->data_dir,
+                  "Folder of the recordings: data/ for bundled (default: found beside the "
+                  "program), the folder with train/ and validation/ for qube-servo2");
   return {app, [options] { return run_demo(*options); }};
 }
 

@@ -1,0 +1,60 @@
+#pragma once
+// The identification pipeline of `vnmpc identify` and `vnmpc demo`, on filtered recordings:
+// LSMI, the automatic model error, SIVIA on the IDM rows with the exact polytope hull, output
+// error on the angles, and their results as sivia.json, lsmi.json, Table 1 (Markdown, CSV) and
+// paving figures.
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/recording.h"
+#include "identify/idm_data.h"
+#include "identify/lsmi.h"
+#include "identify/output_error.h"
+#include "identify/polytope_hull.h"
+#include "identify/sivia.h"
+
+namespace vnmpc::reports {
+
+struct IdentificationSettings {
+  std::string method = "both";  ///< oe | idm | both
+  bool auto_error = true;       ///< model error: the smallest consistent one times `margin`
+  std::vector<double> model_error{0.002, 0.0005};  ///< given (N*m), when not auto
+  double margin = 1.5;
+  std::string contractor = "lp";
+  SiviaOptions sivia;
+  OutputErrorOptions oe;
+};
+
+struct IdentificationResult {
+  IdmData data;
+  LsmiResult lsmi;
+  Paving paving;
+  SiviaSummary summary;
+  ParamBox idm_hull, exact, oe_box, hull;  ///< hull: the answer (empty: inconsistent)
+  OutputErrorSummary oe_summary;
+  bool oe_ran = false;
+  std::string oe_note;
+  std::vector<double> model_error, needed, oe_error;
+  nlohmann::json sivia_json, lsmi_json;
+  std::string table1_md, table1_csv;
+  std::vector<std::pair<std::string, std::vector<unsigned char>>> figures;
+  double seconds = 0.0;
+};
+
+/// Runs the pipeline on recordings and their filtered estimates (same order) with the prior box.
+/// `progress` (may be empty) gets one line per step.
+IdentificationResult identify_pendulum(
+    const std::vector<Recording>& recordings, const std::vector<DerivativeEstimate>& estimates,
+    const ParamBox& prior, IdentificationSettings s,
+    const std::function<void(const std::string&)>& progress = {});
+
+/// Why the answer is empty, for the "inconsistent" message (empty string if it is not).
+std::string inconsistency(const IdentificationResult& r);
+
+}  // namespace vnmpc::reports
