@@ -57,6 +57,26 @@ add_subdirectory(identify)
 add_subdirectory(nmpc)
 add_subdirectory(reports)
 
+# Installation: the libraries, their headers, a CMake package (find_package(vnmpc) gives
+# vnmpc::model, vnmpc::filters, vnmpc::identify, vnmpc::nmpc), the program and the bundled data.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS vnmpc_model vnmpc_filters vnmpc_identify vnmpc_nmpc EXPORT vnmpcTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS vnmpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(dir model model/internal filters identify identify/internal nmpc)
+  file(GLOB headers ${PROJECT_SOURCE_DIR}/${dir}/*.h)
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${dir})
+endforeach()
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vnmpc/data)
+install(EXPORT vnmpcTargets NAMESPACE vnmpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vnmpc)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vnmpcConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/vnmpcConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vnmpc)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/vnmpcConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/vnmpcConfig.cmake ${PROJECT_BINARY_DIR}/vnmpcConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vnmpc)
+
 if(VNMPC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -15,5 +15,6 @@ set(VNMPC_MODEL_SOURCES
 set(VNMPC_MODEL_SOURCES ${VNMPC_MODEL_SOURCES} PARENT_SCOPE)
 add_library(vnmpc_model STATIC ${VNMPC_MODEL_SOURCES})
 add_library(vnmpc::model ALIAS vnmpc_model)
-target_include_directories(vnmpc_model PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vnmpc_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include>)
+set_target_properties(vnmpc_model PROPERTIES EXPORT_NAME model)
 target_link_libraries(vnmpc_model PUBLIC Eigen3::Eigen Boost::boost nlohmann_json::nlohmann_json)

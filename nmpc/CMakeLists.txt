@@ -9,5 +9,6 @@ add_library(vnmpc_nmpc STATIC
   closed_loop.cpp
 )
 add_library(vnmpc::nmpc ALIAS vnmpc_nmpc)
-target_include_directories(vnmpc_nmpc PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vnmpc_nmpc PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include>)
+set_target_properties(vnmpc_nmpc PROPERTIES EXPORT_NAME nmpc)
 target_link_libraries(vnmpc_nmpc PUBLIC vnmpc::model Boost::boost NLopt::nlopt TBB::tbb)

@@ -97,3 +97,11 @@ target_link_libraries(taylor_benchmark PRIVATE vnmpc::model benchmark::benchmark
 endif()
 
 add_subdirectory(cli)
+
+# The installed package: install into a temporary prefix, build examples/closed_loop against it.
+# (Not in the sanitizer configuration: the example is built without the sanitizer flags.)
+if(NOT VNMPC_SANITIZE)
+  add_test(NAME install_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
+    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(install_package PROPERTIES LABELS install TIMEOUT 900)
+endif()
