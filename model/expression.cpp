@@ -1,7 +1,9 @@
 #include "model/expression.h"
 
 #include <bit>
+#include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 namespace vnmpc {
 
@@ -118,14 +120,26 @@ void ExprGraph::set_output(int i, int id) {
   outputs_[i] = id;
 }
 
-void ExprGraph::evaluate(const Interval* y, const Interval* u, const Interval* p,
-                         std::vector<Interval>& v) const {
-  v.resize(nodes_.size());
-  for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    const ExprNode& n = nodes_[i];
+namespace {
+double sqr_of(double x) { return x * x; }
+Interval sqr_of(const Interval& x) { return sqr(x); }
+
+/// Every node's value in T (double or Interval), operands before users.
+template <class T>
+void evaluate_nodes(const std::vector<ExprNode>& nodes, const T* y, const T* u, const T* p,
+                    std::vector<T>& v) {
+  using std::cos;
+  using std::sin;
+  v.resize(nodes.size());
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const ExprNode& n = nodes[i];
     switch (n.op) {
       case ExprOp::kConst:
-        v[i] = n.value;
+        if constexpr (std::is_same_v<T, double>) {
+          v[i] = n.value.mid();  // double evaluation: no guarantee is claimed
+        } else {
+          v[i] = n.value;
+        }
         break;
       case ExprOp::kState:
         v[i] = y[n.index];
@@ -152,7 +166,7 @@ void ExprGraph::evaluate(const Interval* y, const Interval* u, const Interval* p
         v[i] = -v[n.a];
         break;
       case ExprOp::kSqr:
-        v[i] = sqr(v[n.a]);
+        v[i] = sqr_of(v[n.a]);
         break;
       case ExprOp::kSin:
         v[i] = sin(v[n.a]);
@@ -162,6 +176,17 @@ void ExprGraph::evaluate(const Interval* y, const Interval* u, const Interval* p
         break;
     }
   }
+}
+}  // namespace
+
+void ExprGraph::evaluate(const Interval* y, const Interval* u, const Interval* p,
+                         std::vector<Interval>& v) const {
+  evaluate_nodes(nodes_, y, u, p, v);
+}
+
+void ExprGraph::evaluate(const double* y, const double* u, const double* p,
+                         std::vector<double>& v) const {
+  evaluate_nodes(nodes_, y, u, p, v);
 }
 
 Tracer::Tracer(double v) : constant_(v) {}

@@ -65,6 +65,9 @@ class ExprGraph {
   /// Interval evaluation of all nodes (natural extension); `values` is resized to nodes().size().
   void evaluate(const Interval* y, const Interval* u, const Interval* p,
                 std::vector<Interval>& values) const;
+  /// The same in double precision (constants at their midpoints; no guarantee).
+  void evaluate(const double* y, const double* u, const double* p,
+                std::vector<double>& values) const;
 
  private:
   int add(ExprNode node);

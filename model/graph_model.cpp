@@ -26,49 +26,8 @@ GraphModel::GraphModel(std::string name, std::vector<Variable> states, std::vect
 }
 
 void GraphModel::rhs(const double* y, const double* u, const double* p, double* dy) const {
-  const auto& nodes = graph_.nodes();
-  std::vector<double> v(nodes.size());
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const ExprNode& n = nodes[i];
-    switch (n.op) {
-      case ExprOp::kConst:
-        v[i] = n.value.mid();
-        break;
-      case ExprOp::kState:
-        v[i] = y[n.index];
-        break;
-      case ExprOp::kInput:
-        v[i] = u[n.index];
-        break;
-      case ExprOp::kParam:
-        v[i] = p[n.index];
-        break;
-      case ExprOp::kAdd:
-        v[i] = v[n.a] + v[n.b];
-        break;
-      case ExprOp::kSub:
-        v[i] = v[n.a] - v[n.b];
-        break;
-      case ExprOp::kMul:
-        v[i] = v[n.a] * v[n.b];
-        break;
-      case ExprOp::kDiv:
-        v[i] = v[n.a] / v[n.b];
-        break;
-      case ExprOp::kNeg:
-        v[i] = -v[n.a];
-        break;
-      case ExprOp::kSqr:
-        v[i] = v[n.a] * v[n.a];
-        break;
-      case ExprOp::kSin:
-        v[i] = std::sin(v[n.a]);
-        break;
-      case ExprOp::kCos:
-        v[i] = std::cos(v[n.a]);
-        break;
-    }
-  }
+  std::vector<double> v;
+  graph_.evaluate(y, u, p, v);
   const auto& out = graph_.outputs();
   for (std::size_t i = 0; i < out.size(); ++i) dy[i] = v[out[i]];
 }

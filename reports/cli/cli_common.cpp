@@ -1,8 +1,10 @@
 #include "reports/cli/cli_common.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 namespace vnmpc::cli {
@@ -73,6 +75,30 @@ std::vector<Interval> parse_box(const std::string& text, std::size_t count,
   if (out.size() != count) {
     throw UsageError(flag + ": expected " + std::to_string(count) +
                      " comma-separated components, got " + std::to_string(out.size()));
+  }
+  return out;
+}
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag,
+                                  std::size_t min_count, std::size_t max_count) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(part, &used));
+      if (used != part.size() || !std::isfinite(out.back())) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      throw UsageError(flag + ": expected a number, got '" + part + "'");
+    }
+  }
+  if (out.size() < min_count || out.size() > max_count) {
+    throw UsageError(flag + ": expected " +
+                     (min_count == max_count
+                          ? std::to_string(min_count)
+                          : std::to_string(min_count) + " to " + std::to_string(max_count)) +
+                     " comma-separated numbers, got " + std::to_string(out.size()));
   }
   return out;
 }

@@ -56,6 +56,11 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
 std::vector<vnmpc::Interval> parse_box(const std::string& text, std::size_t count,
                                        const std::string& flag);
 
+/// Parses "a,b,..." into finite numbers (at least `min_count`, at most `max_count`). Throws
+/// UsageError naming `flag` otherwise.
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag,
+                                  std::size_t min_count, std::size_t max_count);
+
 /// A progress or status line on standard error (suppressed by --quiet).
 void status(const std::string& line);
 /// The same, rewriting the current terminal line (for a progress bar); status_inline_end() ends

@@ -49,26 +49,6 @@ struct ControlOptions {
   bool png = true;
 };
 
-std::vector<double> parse_numbers(const std::string& text, std::size_t count,
-                                  const std::string& flag) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string part;
-  while (std::getline(ss, part, ',')) {
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stod(part, &used));
-      if (used != part.size() || !std::isfinite(out.back())) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      throw UsageError(flag + ": expected a number, got '" + part + "'");
-    }
-  }
-  if (out.size() != count)
-    throw UsageError(flag + ": expected " + std::to_string(count) +
-                     " comma-separated numbers, got " + std::to_string(out.size()));
-  return out;
-}
-
 template <class F>
 auto parse_enum(F parse, const std::string& text, const std::string& flag) {
   try {
@@ -117,9 +97,9 @@ int run_control(const ControlOptions& o) {
     problem.state_weights.assign(4, 1000.0);
   } else {
     problem.state_weights = o.weights.empty() ? FurutaPendulumDynamics::swing_up_state_weights()
-                                              : parse_numbers(o.weights, 4, "--weights");
+                                              : parse_numbers(o.weights, "--weights", 4, 4);
   }
-  problem.input_weights = parse_numbers(o.input_weight, 1, "--input-weight");
+  problem.input_weights = parse_numbers(o.input_weight, "--input-weight", 1, 1);
   if (const std::string why = problem.validate(); !why.empty()) throw UsageError(why);
   if (o.terminal == "lqr") {
     try {

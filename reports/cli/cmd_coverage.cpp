@@ -120,21 +120,10 @@ int run_coverage(const CoverageCliOptions& o) {
 
 std::vector<double> model_error_of(const std::string& params_spec, const std::string& given) {
   if (!given.empty()) {
-    std::vector<double> e;
-    std::stringstream ss(given);
-    std::string part;
-    while (std::getline(ss, part, ',')) {
-      try {
-        std::size_t used = 0;
-        e.push_back(std::stod(part, &used));
-        if (used != part.size() || !(e.back() >= 0.0)) throw std::invalid_argument(part);
-      } catch (const std::exception&) {
-        throw UsageError("--model-error: expected one or two numbers >= 0 (N*m), got '" + given +
-                         "'");
-      }
-    }
+    std::vector<double> e = parse_numbers(given, "--model-error", 1, 2);
     if (e.size() == 1) e.push_back(e[0]);
-    if (e.size() != 2) throw UsageError("--model-error: expected arm,pendulum (N*m)");
+    if (!(e[0] >= 0.0) || !(e[1] >= 0.0))
+      throw UsageError("--model-error: expected values >= 0 (N*m)");
     return e;
   }
   // The disturbance torques identify used for output error, else its IDM allowance, else 0.

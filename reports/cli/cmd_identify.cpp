@@ -55,27 +55,10 @@ int run_identify(IdentifyOptions o) {
     throw UsageError("--method: expected oe, idm or both, got '" + o.method + "'");
   const bool auto_error = o.model_error_text == "auto";
   if (!auto_error) {
-    o.model_error.clear();
-    std::stringstream ss(o.model_error_text);
-    std::string part;
-    while (std::getline(ss, part, ',')) {
-      try {
-        std::size_t used = 0;
-        o.model_error.push_back(std::stod(part, &used));
-        if (used != part.size()) throw std::invalid_argument(part);
-      } catch (const std::exception&) {
-        throw UsageError("--model-error: expected auto or one or two numbers (N*m), got '" +
-                         o.model_error_text + "'");
-      }
-    }
+    o.model_error = parse_numbers(o.model_error_text, "--model-error", 1, 2);
     if (o.model_error.size() == 1) o.model_error.push_back(o.model_error[0]);
-  }
-  if (!auto_error &&
-      (o.model_error.size() != 2 || !(o.model_error[0] >= 0) || !(o.model_error[1] >= 0) ||
-       !std::isfinite(o.model_error[0]) || !std::isfinite(o.model_error[1]))) {
-    throw UsageError(
-        "--model-error: expected auto or one or two non-negative values (N*m), arm and pendulum "
-        "equations");
+    if (!(o.model_error[0] >= 0) || !(o.model_error[1] >= 0))
+      throw UsageError("--model-error: expected auto or values >= 0 (N*m), arm and pendulum");
   }
   if (!(o.model_error_margin >= 1.0)) throw UsageError("--model-error-margin: expected >= 1");
   if (const std::string why = o.oe.validate(); !why.empty()) throw UsageError(why);
