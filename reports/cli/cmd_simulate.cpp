@@ -10,6 +10,7 @@
 #include "model/validated_integrator.h"
 #include "reports/cli/cli_common.h"
 #include "reports/output_files.h"
+#include "reports/plot.h"
 #include "reports/tables.h"
 
 namespace vnmpc::cli {
@@ -26,6 +27,8 @@ struct SimulateOptions {
   double control_step = 0.0;
   std::vector<double> times;
   std::string out;
+  std::string png;
+  bool state_symbols = true;
   ValidatedIntegratorOptions integrator;
 };
 
@@ -93,7 +96,7 @@ int run_simulate(const SimulateOptions& o) {
   // with --control-step each step already has its own, and a split inside a step would give
   // the two parts independent values: a superset, still sound.)
   ValidatedIntegrator integrator(model, o.integrator);
-  SetState state = integrator.initial(y0, params.values);
+  SetState state = integrator.initial(y0, params.values, 0.0, o.state_symbols);
   Tube tube;
   ValidatedIntegratorSummary total;
   status("simulate: " + std::to_string(seg_end.size()) +
@@ -119,6 +122,26 @@ int run_simulate(const SimulateOptions& o) {
   }
   reports::OutputSet out({o.input, o.params});
   out.add(o.out, reports::tube_csv(model, tube));
+  if (!o.png.empty()) {
+    // The tube of each angle (the box for every t of each step) as a filled band.
+    reports::Figure fig;
+    fig.title = "validated tube of '" + o.params + "' to t = " + reports::fmt(state.t, 4) + " s" +
+                (total.ok() ? "" : " (stopped: " + to_string(total.status) + ")");
+    fig.x_label = "t (s)";
+    fig.y_label = "angle (rad)";
+    const reports::Color colors[] = {{214, 39, 40}, {31, 119, 180}};
+    for (int c = 0; c < 2; ++c) {
+      const int i = c == 0 ? 0 : 2;
+      reports::Boxes b{"y" + std::to_string(i + 1) + " tube", {}, colors[c], true};
+      for (const auto& st : tube.steps) {
+        if (st.t_lo == st.t_hi || !st.all[i].is_bounded()) continue;
+        b.boxes.push_back({st.t_lo, st.t_hi, st.all[i].lo(), st.all[i].hi()});
+      }
+      fig.boxes.push_back(b);
+    }
+    const auto png = reports::render_png(fig);
+    out.add(o.png, std::string(png.begin(), png.end()));
+  }
   out.commit();
   std::ostringstream msg;
   msg << "simulate: " << tube.steps.size() << " steps, t reached " << state.t << " s; end widths";
@@ -153,6 +176,13 @@ Subcommand add_simulate(CLI::App& root) {
                   "Also write the enclosure at these times (rows with t_lo = t_hi = t)")
       ->delimiter(',');
   app->add_option("--out", o->out, "Output TUBE.csv")->required();
+  app->add_option("--png", o->png, "Also draw the angles' tube as a PNG");
+  app->add_option_function<std::string>(
+         "--state-symbols", [o](const std::string& v) { o->state_symbols = v == "on"; },
+         "The initial box's deviations as symbols of their own (never wrapped): long tubes of "
+         "small boxes (with --remainder-symbols 16..64, a 1 % box swings 4 s)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->default_str("on");
   add_integrator_options(*app, o->integrator);
   return {app, [o] { return run_simulate(*o); }};
 }

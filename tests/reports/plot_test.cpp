@@ -1,5 +1,9 @@
 #include "reports/plot.h"
 
+#include <cmath>
+
+#include "reports/coverage_report.h"
+
 #include <opencv2/imgcodecs.hpp>
 
 #include <gtest/gtest.h>
@@ -39,6 +43,40 @@ TEST(Plot, NiceTicksCoverTheRange) {
   EXPECT_GE(t.front(), 0.013);
   EXPECT_LE(t.back(), 0.161);
   EXPECT_DOUBLE_EQ(nice_ticks(0, 1, 5)[1], 0.2);
+}
+
+}  // namespace
+}  // namespace vnmpc::reports
+
+namespace vnmpc::reports {
+namespace {
+
+TEST(CoverageFigure, DrawsTheTubeAndTheMeasurementDeterministically) {
+  CoverageRow row;
+  CoverageResult c;
+  for (int i = 0; i < 200; ++i) {
+    const double t = 0.01 * i, y = std::sin(6.0 * t);
+    c.t.push_back(t);
+    c.reading.push_back(Interval(y - 1e-3, y + 1e-3));
+    c.tube.push_back(i < 150 ? Interval(y - 0.05 - 0.001 * i, y + 0.05 + 0.001 * i)
+                             : Interval::empty());
+  }
+  row.series.push_back(c);
+  const auto a = coverage_figure(row, {}, "test");
+  const auto b = coverage_figure(row, {}, "test");
+  EXPECT_EQ(a, b);  // deterministic bytes
+  const cv::Mat img = cv::imdecode(a, cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  int blue = 0, black = 0;
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      const auto p = img.at<cv::Vec3b>(y, x);
+      blue += p[0] > 150 && p[0] > p[2] + 40;        // the tube band (blue, blended)
+      black += p[0] < 40 && p[1] < 40 && p[2] < 40;  // the measurement
+    }
+  }
+  EXPECT_GT(blue, 2000);
+  EXPECT_GT(black, 500);
 }
 
 }  // namespace
