@@ -93,9 +93,15 @@ StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::pat
       std::string widths;
       for (std::size_t i = 0; i < run.end.size(); ++i)
         widths += (i ? ", " : "") + reports::fmt(run.end[i].width(), 3);
+      // The best peer's figure (shared/BENCHMARKS.md, measured on this kind of machine).
+      const std::string peer =
+          p.name == "B1p"  ? "CAPD 0.30 s, w(y3, 4 s) = 1.3e-11; kv 5.0 s, 5.2e-14"
+          : p.name == "B3" ? "CAPD 29.6 ms, w = 0.46, 5.92, 0.61, 16.0; kv 1.38 s, w(y3) = 0.32; "
+                             "lower bounds 0.39, 2.78, 0.20, 0.84"
+                           : "no peer runs it; lower bounds 0.39, 2.80, 0.20, 2.37";
       rows.push_back({label, p.description,
                       run.summary.ok() ? "proved" : "not proved: " + run.summary.message,
-                      reports::fmt(run.summary.seconds * 1e3, 3), widths});
+                      reports::fmt(run.summary.seconds * 1e3, 3), widths, peer});
     }
   }
   {
@@ -137,8 +143,8 @@ StageResult simulation_stage(reports::OutputSet& out, const std::filesystem::pat
   }
   md << "Every solution for every initial state, parameter and input in the boxes lies in the tube "
         "(rows marked proved).\n\n"
-     << reports::markdown_table({"problem", "set-up", "status", "ms", "widths at the end (y1..y4)"},
-                                rows)
+     << reports::markdown_table(
+            {"problem", "set-up", "status", "ms", "widths at the end (y1..y4)", "best peer"}, rows)
      << "\nThe B1p tube is in `tube_b1p.csv` (one row per step, the box for all t in the step).\n"
      << "\n![B3 tube](tube_b3.png)\n";
   r.markdown = md.str();
@@ -441,9 +447,21 @@ StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationRe
                     std::to_string(s.checks) + " checks, " +
                         std::to_string(s.prediction_escapes + s.plan_escapes + s.box_escapes) +
                         " escapes"});
+    // The baseline (NLopt on the point model) from the plant's true states, for comparison.
+    BaselineNmpc baseline(problem);
+    std::vector<double> bt;
+    std::vector<std::vector<double>> warm;
+    for (const auto& st : res.steps) {
+      const BaselineResult b = baseline.solve(st.y, warm);
+      warm.assign(b.inputs.begin() + 1, b.inputs.end());
+      warm.push_back(warm.back());
+      bt.push_back(b.seconds);
+    }
+    std::sort(bt.begin(), bt.end());
     summary_rows.push_back(sc.name + ": median " + reports::fmt(s.median_step_seconds * 1e3, 3) +
                            " ms, max " + reports::fmt(s.max_step_seconds * 1e3, 3) +
-                           " ms per step");
+                           " ms per step (the unvalidated baseline's solve alone: median " +
+                           reports::fmt(bt[bt.size() / 2] * 1e3, 3) + " ms)");
     md << "**" << sc.figure << ".** Validated NMPC " << sc.name
        << ": (a) pendulum angle tubes with the reference band, (b) speed tubes, (c) the proved "
           "input "
