@@ -38,11 +38,13 @@ struct DemoOptions {
   std::string out = "vnmpc-demo";
   std::string data = "bundled";
   std::string data_dir;
+  bool quick = false;
 };
 
 /// What the demo runs on: training and validation recordings, and the truth where known.
 struct DemoData {
   bool qube = false;
+  bool quick = false;  ///< smaller budgets (a smoke test, e.g. under the sanitizers)
   std::string description;
   std::vector<Recording> train, validation;
   std::vector<std::string> validation_names;
@@ -228,9 +230,9 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
   reports::IdentificationSettings settings;
   // Budgets in work, not seconds, so that two runs give the same tables.
   settings.sivia.max_seconds = 1e9;
-  settings.sivia.max_boxes = 4000;
+  settings.sivia.max_boxes = d.quick ? 400 : 4000;
   settings.oe.max_seconds = 1e9;
-  settings.oe.max_passes = d.qube ? 8 : 16;
+  settings.oe.max_passes = d.quick ? 2 : d.qube ? 8 : 16;
   id = reports::identify_pendulum(d.train, ests, prior, settings, progress.line);
   for (const auto& [name, png] : id.figures)
     out.add(dir / name, std::string(png.begin(), png.end()));
@@ -283,9 +285,9 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   std::vector<Interval> lsmi;
   for (double v : id.lsmi.p) lsmi.push_back(Interval(v));
   sets.push_back({"LSMI", lsmi, {0.0, 0.0}});
-  if (!d.qube) sets.push_back({"paper's box", paper_parameters().values, {0.0, 0.0}});
+  if (!d.qube && !d.quick) sets.push_back({"paper's box", paper_parameters().values, {0.0, 0.0}});
   CoverageOptions paper_mode;
-  paper_mode.max_pieces = 4;
+  paper_mode.max_pieces = d.quick ? 1 : 4;
   paper_mode.max_seconds = 1e9;
   CoverageOptions horizon_mode;
   horizon_mode.horizon = 0.16;
@@ -521,7 +523,8 @@ DemoData load_data(const DemoOptions& o) {
 
 int run_demo(const DemoOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const DemoData d = load_data(options);
+  DemoData d = load_data(options);
+  d.quick = options.quick;
   const std::filesystem::path dir(options.out);
   std::vector<std::filesystem::path> inputs;
   for (const auto* set : {&d.train, &d.validation})
@@ -570,6 +573,7 @@ int run_demo(const DemoOptions& options) {
      << "vnmpc " << VNMPC_VERSION << ", on " << d.description
      << ". Reproduces and extends Fnadi & Alexandre dit Sandretto, *Experimental Validation of a "
         "Guaranteed Nonlinear Model Predictive Control*, Algorithms 14(8):248, 2021.\n\n"
+     << (d.quick ? "**Quick run (`--quick`): smaller budgets than the real report.**\n\n" : "")
      << "Settings: identification with `--method both --model-error auto` (margin 1.5), SIVIA "
         "limited to 4000 boxes, output error to "
      << (d.qube ? 8 : 16)
@@ -610,6 +614,9 @@ Subcommand add_demo(CLI::App& root) {
                   "bundled (the synthetic recordings in data/) or qube-servo2 (real recordings, "
                   "with --data-dir)")
       ->capture_default_str();
+  app->add_flag("--quick", options->quick,
+                "Smaller budgets (SIVIA 400 boxes, 2 output-error passes, one coverage piece): a "
+                "smoke test");
   app->add_option("--data-dir", options->data_dir,
                   "Folder of the recordings: data/ for bundled (default: found beside the "
                   "program), the folder with train/ and validation/ for qube-servo2");

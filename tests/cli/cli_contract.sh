@@ -46,7 +46,7 @@ expect_one_line "unknown flag"
 expect 2 "missing flag value" -- "$vnmpc" demo --out
 expect_one_line "missing flag value"
 
-expect 0 "demo runs" -- "$vnmpc" --quiet demo --out "$tmp/demo"
+expect 0 "demo runs" -- "$vnmpc" --quiet demo --out "$tmp/demo" ${VNMPC_CONTRACT_QUICK:+--quick}
 [ -s "$tmp/demo/report.md" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: demo wrote report.md"; }
 ls -a "$tmp/demo" | grep -q '\.tmp' && { failed=$((failed + 1)); echo "FAIL: demo left a temporary file"; } || passed=$((passed + 1))
 
