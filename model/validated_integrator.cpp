@@ -170,9 +170,14 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
     s.symbol_factors.push_back({-1, -1});
   }
   const std::size_t first_state_symbol = s.symbols.size();
+  // Components thinner than jacobian_split_width (a decimal's rounding, not an uncertainty) stay
+  // in the remainder, where the point-like steps' mean-value form keeps them tightest.
+  const auto symbolised = [&](int i) {
+    return state_symbols && !(y0[i].width() <= options_.jacobian_split_width);
+  };
   if (state_symbols) {
     for (int i = 0; i < n; ++i) {
-      if (s.r[i].is_point()) continue;
+      if (!symbolised(i)) continue;
       s.symbols.push_back(s.r[i]);
       s.symbol_param.push_back(SetState::kInitialSymbol);
       s.symbol_id.push_back(s.next_symbol_id++);
@@ -183,7 +188,7 @@ SetState ValidatedIntegrator::initial(const std::vector<Interval>& y0,
   s.symbol_state.assign(s.symbols.size(), -1);
   s.a.assign(static_cast<std::size_t>(n) * s.symbols.size(), 0.0);
   for (std::size_t c = first_state_symbol, i = 0; c < s.symbols.size(); ++i) {
-    if (y0[i].is_point()) continue;
+    if (!symbolised(static_cast<int>(i))) continue;
     s.symbol_state[c] = static_cast<int>(i);
     s.a[i * s.symbols.size() + c] = 1.0;  // y_i = c_i + 1 * (y0_i - c_i)
     ++c;

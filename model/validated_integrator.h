@@ -174,8 +174,8 @@ class ValidatedIntegrator {
 
   /// The set state for initial box y0 at time t0, with the parameter box `params` (its
   /// uncertain components become symbols; they must stay the same in later advance() calls).
-  /// With `state_symbols`, each non-point component of y0 becomes a symbol of its own
-  /// (SetState::kInitialSymbol) instead of part of the remainder box.
+  /// With `state_symbols`, each component of y0 wider than options.jacobian_split_width becomes a
+  /// symbol of its own (SetState::kInitialSymbol) instead of part of the remainder box.
   SetState initial(const std::vector<Interval>& y0, const std::vector<Interval>& params,
                    double t0 = 0.0, bool state_symbols = false) const;
 

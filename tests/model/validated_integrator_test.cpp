@@ -49,9 +49,9 @@ bool inside(const Interval& box, double v) {
 
 // Integrates the case (one advance per segment), then checks `samples` trajectories.
 void check_case(const OdeModel& model, const Case& c, const ValidatedIntegratorOptions& options,
-                long& total_trajectories) {
+                long& total_trajectories, bool state_symbols = false) {
   ValidatedIntegrator integrator(model, options);
-  SetState state = integrator.initial(c.y0, c.params);
+  SetState state = integrator.initial(c.y0, c.params, 0.0, state_symbols);
   Tube tube;
   std::vector<double> seg_end;
   ValidatedIntegratorSummary last;
@@ -172,6 +172,45 @@ TEST(ValidatedIntegrator, EverySampledTrajectoryLiesInTheTube) {
   for (const auto& c : cases) check_case(model, c, {}, trajectories);
   std::printf("[soundness] total %ld sampled trajectories\n", trajectories);
   EXPECT_GE(trajectories, 10000);
+}
+
+// The initial box's deviations carried as symbols of their own (simulate's and coverage's
+// default): sound on the wide cases; a component only a decimal's rounding wide stays in the
+// remainder, so a point-like start keeps the thin steps' width (B1p's 7.9e-12 at 4 s).
+TEST(ValidatedIntegrator, InitialStateSymbolsAreSoundAndSkipRoundingWideComponents) {
+  FurutaPendulum model;
+  const auto boxes = paper_parameters().values;
+  const auto mid = paper_parameters().midpoint().values;
+  const Interval deg = pi() / Interval(180.0);
+  const Interval z(0.0);
+  const std::vector<Interval> y0{Interval(-0.01, 0.01), z,
+                                 hull(Interval(149.0) * deg, Interval(150.0) * deg),
+                                 Interval(-0.05, 0.05)};
+  std::vector<Case> cases = {
+      {"B4-2%/sym", y0, scaled(boxes, 0.02),
+       std::vector<std::vector<Interval>>(10, {Interval(-0.125, 0.125)}), 0.016, 0.16, 1500},
+      {"B1p-small/sym",
+       {z, z, hull(Interval(-100.01) * deg, Interval(-99.99) * deg), z},
+       scaled(boxes, 0.002),
+       {{z}},
+       2.0,
+       2.0,
+       1000},
+  };
+  long trajectories = 0;
+  for (const auto& c : cases) check_case(model, c, {}, trajectories, true);
+
+  ValidatedIntegrator integrator(model);
+  auto count_state_symbols = [](const SetState& st) {
+    return std::count(st.symbol_param.begin(), st.symbol_param.end(), SetState::kInitialSymbol);
+  };
+  EXPECT_EQ(count_state_symbols(integrator.initial(y0, mid, 0.0, true)), 3);
+  const Interval decimal = Interval(-100.0) * deg;  // a few ulps wide
+  ASSERT_FALSE(decimal.is_point());
+  const SetState thin = integrator.initial({z, z, decimal, z}, mid, 0.0, true);
+  EXPECT_EQ(count_state_symbols(thin), 0);
+  EXPECT_EQ(thin.box[2], decimal);
+  EXPECT_FALSE(thin.r[2].is_point());
 }
 
 // The flow representations on their own: affine forms never restarted from the box, the
