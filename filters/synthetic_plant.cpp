@@ -41,7 +41,8 @@ Scenario scenario(const std::string& name, std::mt19937_64& rng) {
               constexpr double f[] = {0.35, 0.75, 1.1, 1.6, 2.5, 3.9, 5.8};
               constexpr double a[] = {0.08, 0.15, 0.25, 0.15, 0.15, 0.12, 0.12};
               double v = 0.0;
-              for (int k = 0; k < 7; ++k) v += a[k] * std::sin(2 * kPi * f[k] * t + kPi * (k + 1) * k / 7.0);
+              for (int k = 0; k < 7; ++k)
+                v += a[k] * std::sin(2 * kPi * f[k] * t + kPi * (k + 1) * k / 7.0);
               return std::min(1.0, t / 0.5) * v;
             }};
   }

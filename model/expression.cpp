@@ -123,8 +123,9 @@ void ExprGraph::set_output(int i, int id) {
 namespace {
 double sqr_of(double x) { return x * x; }
 Interval sqr_of(const Interval& x) { return sqr(x); }
+Tracer sqr_of(const Tracer& x) { return sqr(x); }
 
-/// Every node's value in T (double or Interval), operands before users.
+/// Every node's value in T (double, Interval or Tracer), operands before users.
 template <class T>
 void evaluate_nodes(const std::vector<ExprNode>& nodes, const T* y, const T* u, const T* p,
                     std::vector<T>& v) {
@@ -186,6 +187,11 @@ void ExprGraph::evaluate(const Interval* y, const Interval* u, const Interval* p
 
 void ExprGraph::evaluate(const double* y, const double* u, const double* p,
                          std::vector<double>& v) const {
+  evaluate_nodes(nodes_, y, u, p, v);
+}
+
+void ExprGraph::evaluate(const Tracer* y, const Tracer* u, const Tracer* p,
+                         std::vector<Tracer>& v) const {
   evaluate_nodes(nodes_, y, u, p, v);
 }
 

@@ -42,6 +42,8 @@ struct ExprNode {
 
 /// A directed acyclic graph in topological order (operands before users), with common
 /// subexpressions shared.
+class Tracer;
+
 class ExprGraph {
  public:
   ExprGraph(int states, int inputs, int params);
@@ -68,6 +70,10 @@ class ExprGraph {
   /// The same in double precision (constants at their midpoints; no guarantee).
   void evaluate(const double* y, const double* u, const double* p,
                 std::vector<double>& values) const;
+  /// The same on tracers: every node recorded again in the tracers' graph (how a graph is
+  /// rewritten, as sensitivity_model() does).
+  void evaluate(const Tracer* y, const Tracer* u, const Tracer* p,
+                std::vector<Tracer>& values) const;
 
  private:
   int add(ExprNode node);

@@ -46,52 +46,23 @@ std::unique_ptr<GraphModel> sensitivity_model(const OdeModel& base) {
   const ExprGraph& src = base.graph();
   ExprGraph g(n * (1 + m), m, k);
   const auto& nodes = src.nodes();
-  // The value of every source node in the new graph, and for each input direction its
-  // derivative (nullopt: identically zero, so no node is made for it).
-  std::vector<Tracer> value(nodes.size());
+  auto var = [&g](ExprOp kind, int index) { return Tracer(&g, g.variable(kind, index)); };
+  // The value of every source node in the new graph (the variables it reads, recorded again),
+  // and for each input direction its derivative (nullopt: identically zero, so no node is made
+  // for it).
+  std::vector<Tracer> y(static_cast<std::size_t>(n)), u(static_cast<std::size_t>(m)),
+      p(static_cast<std::size_t>(k));
+  for (const ExprNode& nd : nodes) {
+    if (nd.op == ExprOp::kState) y[nd.index] = var(ExprOp::kState, nd.index);
+    if (nd.op == ExprOp::kInput) u[nd.index] = var(ExprOp::kInput, nd.index);
+    if (nd.op == ExprOp::kParam) p[nd.index] = var(ExprOp::kParam, nd.index);
+  }
+  std::vector<Tracer> value;
+  src.evaluate(y.data(), u.data(), p.data(), value);
   std::vector<std::vector<std::optional<Tracer>>> deriv(
       static_cast<std::size_t>(m), std::vector<std::optional<Tracer>>(nodes.size()));
-  auto var = [&g](ExprOp kind, int index) { return Tracer(&g, g.variable(kind, index)); };
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     const ExprNode& nd = nodes[i];
-    switch (nd.op) {
-      case ExprOp::kConst:
-        value[i] = Tracer(nd.value);
-        break;
-      case ExprOp::kState:
-        value[i] = var(ExprOp::kState, nd.index);
-        break;
-      case ExprOp::kInput:
-        value[i] = var(ExprOp::kInput, nd.index);
-        break;
-      case ExprOp::kParam:
-        value[i] = var(ExprOp::kParam, nd.index);
-        break;
-      case ExprOp::kAdd:
-        value[i] = value[nd.a] + value[nd.b];
-        break;
-      case ExprOp::kSub:
-        value[i] = value[nd.a] - value[nd.b];
-        break;
-      case ExprOp::kMul:
-        value[i] = value[nd.a] * value[nd.b];
-        break;
-      case ExprOp::kDiv:
-        value[i] = value[nd.a] / value[nd.b];
-        break;
-      case ExprOp::kNeg:
-        value[i] = -value[nd.a];
-        break;
-      case ExprOp::kSqr:
-        value[i] = sqr(value[nd.a]);
-        break;
-      case ExprOp::kSin:
-        value[i] = sin(value[nd.a]);
-        break;
-      case ExprOp::kCos:
-        value[i] = cos(value[nd.a]);
-        break;
-    }
     for (int l = 0; l < m; ++l) {
       auto& d = deriv[l];
       const auto& da = nd.a >= 0 ? d[nd.a] : std::nullopt;
