@@ -6,6 +6,7 @@
 #include <functional>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
@@ -15,9 +16,34 @@
 namespace vnmpc {
 
 namespace {
+/// Each option's names, in the order the error message lists them: to_string and parse_* read
+/// the same table.
 template <class E>
-E parse_named(const std::string& name, std::initializer_list<std::pair<const char*, E>> names,
-              const char* what) {
+using Names = std::pair<const char*, E>;
+constexpr Names<AppliedInput> kAppliedNames[] = {{"lower", AppliedInput::kLowerBound},
+                                                 {"midpoint", AppliedInput::kMidpoint},
+                                                 {"upper", AppliedInput::kUpperBound}};
+constexpr Names<BranchOrder> kBranchOrderNames[] = {{"stage-cost", BranchOrder::kStageCost},
+                                                    {"lookahead", BranchOrder::kLookahead}};
+constexpr Names<Guide> kGuideNames[] = {
+    {"none", Guide::kNone}, {"previous", Guide::kPreviousSequence}, {"baseline", Guide::kBaseline}};
+constexpr Names<Fallback> kFallbackNames[] = {{"baseline", Fallback::kBaseline},
+                                              {"previous", Fallback::kPreviousSequence}};
+constexpr Names<RefineStart> kRefineStartNames[] = {{"algorithm1", RefineStart::kAlgorithm1},
+                                                    {"full-range", RefineStart::kFullRange}};
+constexpr Names<NmpcStatus> kStatusNames[] = {{"proved", NmpcStatus::kProved},
+                                              {"no-proof", NmpcStatus::kNoProof},
+                                              {"budget", NmpcStatus::kBudget}};
+
+template <class E, std::size_t N>
+std::string name_of(const Names<E> (&names)[N], E v) {
+  for (const auto& [n, e] : names) {
+    if (e == v) return n;
+  }
+  return "?";
+}
+template <class E, std::size_t N>
+E parse_named(const std::string& name, const Names<E> (&names)[N], const char* what) {
   std::string list;
   for (const auto& [n, v] : names) {
     if (name == n) return v;
@@ -32,75 +58,25 @@ double since(Clock::time_point t0) {
 }
 }  // namespace
 
-std::string to_string(AppliedInput v) {
-  switch (v) {
-    case AppliedInput::kLowerBound:
-      return "lower";
-    case AppliedInput::kMidpoint:
-      return "midpoint";
-    case AppliedInput::kUpperBound:
-      return "upper";
-  }
-  return "?";
-}
+std::string to_string(AppliedInput v) { return name_of(kAppliedNames, v); }
 AppliedInput parse_applied_input(const std::string& name) {
-  return parse_named<AppliedInput>(name,
-                                   {{"lower", AppliedInput::kLowerBound},
-                                    {"midpoint", AppliedInput::kMidpoint},
-                                    {"upper", AppliedInput::kUpperBound}},
-                                   "an applied input");
+  return parse_named(name, kAppliedNames, "an applied input");
 }
-std::string to_string(BranchOrder v) {
-  return v == BranchOrder::kStageCost ? "stage-cost" : "lookahead";
-}
+std::string to_string(BranchOrder v) { return name_of(kBranchOrderNames, v); }
 BranchOrder parse_branch_order(const std::string& name) {
-  return parse_named<BranchOrder>(
-      name, {{"stage-cost", BranchOrder::kStageCost}, {"lookahead", BranchOrder::kLookahead}},
-      "a branch order");
+  return parse_named(name, kBranchOrderNames, "a branch order");
 }
-std::string to_string(Guide v) {
-  switch (v) {
-    case Guide::kNone:
-      return "none";
-    case Guide::kPreviousSequence:
-      return "previous";
-    case Guide::kBaseline:
-      return "baseline";
-  }
-  return "?";
-}
-Guide parse_guide(const std::string& name) {
-  return parse_named<Guide>(name,
-                            {{"none", Guide::kNone},
-                             {"previous", Guide::kPreviousSequence},
-                             {"baseline", Guide::kBaseline}},
-                            "a guide");
-}
-std::string to_string(Fallback v) { return v == Fallback::kBaseline ? "baseline" : "previous"; }
+std::string to_string(Guide v) { return name_of(kGuideNames, v); }
+Guide parse_guide(const std::string& name) { return parse_named(name, kGuideNames, "a guide"); }
+std::string to_string(Fallback v) { return name_of(kFallbackNames, v); }
 Fallback parse_fallback(const std::string& name) {
-  return parse_named<Fallback>(
-      name, {{"baseline", Fallback::kBaseline}, {"previous", Fallback::kPreviousSequence}},
-      "a fallback");
+  return parse_named(name, kFallbackNames, "a fallback");
 }
-std::string to_string(RefineStart v) {
-  return v == RefineStart::kAlgorithm1 ? "algorithm1" : "full-range";
-}
+std::string to_string(RefineStart v) { return name_of(kRefineStartNames, v); }
 RefineStart parse_refine_start(const std::string& name) {
-  return parse_named<RefineStart>(
-      name, {{"algorithm1", RefineStart::kAlgorithm1}, {"full-range", RefineStart::kFullRange}},
-      "a refine start");
+  return parse_named(name, kRefineStartNames, "a refine start");
 }
-std::string to_string(NmpcStatus v) {
-  switch (v) {
-    case NmpcStatus::kProved:
-      return "proved";
-    case NmpcStatus::kNoProof:
-      return "no-proof";
-    case NmpcStatus::kBudget:
-      return "budget";
-  }
-  return "?";
-}
+std::string to_string(NmpcStatus v) { return name_of(kStatusNames, v); }
 
 ValidatedIntegratorOptions NmpcOptions::default_integrator() {
   ValidatedIntegratorOptions o;
