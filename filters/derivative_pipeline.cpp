@@ -78,10 +78,12 @@ int differentiator_taps(const DerivativePipelineOptions& o, double fs, double pa
   return static_cast<int>(std::clamp(n | 1L, 31L, 301L));
 }
 
-DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePipelineOptions& o) {
-  if (const std::string why = o.validate(); !why.empty()) throw std::invalid_argument(why);
+namespace {
+
+DerivativeEstimate estimate_once(const Recording& rec, const DerivativePipelineOptions& o) {
   DerivativeEstimate out;
-  const auto segments = uniform_segments(rec.t, o.interval_tolerance);
+  const auto segments =
+      uniform_segments(rec.t, o.interval_tolerance, 2.0 * rec.meta.time_uncertainty);
   for (const auto& [begin, end] : segments) {
     const int n = end - begin;
     if (n < 2) {
@@ -89,7 +91,7 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
       continue;
     }
     const double fs = (n - 1) / (rec.t[end - 1] - rec.t[begin]);
-    const double cutoff = o.cutoff_hz > 0 ? o.cutoff_hz : std::min(fs / 10.0, 15.0);
+    const double cutoff = o.cutoff_hz > 0 ? o.cutoff_hz : std::min(fs / 5.0, 15.0);
     const double pass = o.pass_hz > 0 ? o.pass_hz : cutoff;
     const double stop = o.stop_hz > 0 ? o.stop_hz : std::min(2.5 * cutoff, 0.45 * fs);
     if (!(cutoff < fs / 2) || !(pass < stop) || !(stop <= fs / 2)) {
@@ -137,6 +139,7 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
     const int margin = tail + 2 * static_cast<int>(half) + 1;
     if (out.segments == 0) {
       out.fs = fs;
+      out.cutoff_hz = cutoff;
       out.gain_q = mass;
       out.gain_dq = l1(g1);
       out.gain_ddq = l1(g2);
@@ -177,6 +180,17 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
         const double rddq =
             delta * gain_ddq + tail_rel * gain_ddq * scale + o.rel_ddq * mddq[i] + o.abs_ddq;
         je.q.push_back(Interval(q[i]) + Interval(-rq, rq));
+        // The reading's own interval (the true angle lies within delta of the centred reading;
+        // a time-stamp error moves it by at most |dq| time_err, bounded as in rq).
+        const double reach = delta + (mdq[i] + rdq) * time_err;
+        const double miss = std::fabs(q[i] - x[static_cast<std::size_t>(i)]) - rq - reach;
+        if (miss > 1e-12 * (1.0 + scale)) {
+          ++je.check.refuted;
+          if (miss > je.check.worst_miss) {
+            je.check.worst_miss = miss;
+            je.check.worst = static_cast<int>(je.q.size()) - 1;
+          }
+        }
         je.dq.push_back(Interval(dq[i]) + Interval(-rdq, rdq));
         je.ddq.push_back(Interval(ddq[i]) + Interval(-rddq, rddq));
       }
@@ -197,6 +211,34 @@ DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePi
                                 std::to_string(segments.size()) + " uniform segment(s))");
   }
   return out;
+}
+
+}  // namespace
+
+DerivativeEstimate estimate_derivatives(const Recording& rec, const DerivativePipelineOptions& o) {
+  if (const std::string why = o.validate(); !why.empty()) throw std::invalid_argument(why);
+  if (o.cutoff_hz > 0) return estimate_once(rec, o);
+  const auto misses = [](const DerivativeEstimate& e) {
+    return e.y1.check.refuted + e.y3.check.refuted;
+  };
+  constexpr double kStep = 1.25, kHighest = 0.4;  // step, and the highest cut-off / fs
+  DerivativePipelineOptions at = o;
+  DerivativeEstimate est = estimate_once(rec, o);
+  std::vector<double> refuted;
+  while (misses(est) > 0 && est.cutoff_hz * kStep <= kHighest * est.fs) {
+    refuted.push_back(est.cutoff_hz);
+    at.cutoff_hz = est.cutoff_hz * kStep;
+    est = estimate_once(rec, at);
+  }
+  if (misses(est) > 0) {
+    refuted.push_back(est.cutoff_hz);
+  } else if (!refuted.empty() && est.cutoff_hz * kStep <= kHighest * est.fs) {
+    at.cutoff_hz = est.cutoff_hz * kStep;  // the margin step
+    DerivativeEstimate wider = estimate_once(rec, at);
+    if (misses(wider) == 0) est = std::move(wider);
+  }
+  est.refuted_cutoffs = std::move(refuted);
+  return est;
 }
 
 }  // namespace vnmpc

@@ -30,7 +30,9 @@ namespace vnmpc {
 
 struct DerivativePipelineOptions {
   int butter_order = 8;
-  /// Butterworth cut-off (Hz); 0: min(fs / 10, 15 Hz).
+  /// Butterworth cut-off (Hz); 0: automatic, min(fs / 5, 15 Hz) raised by steps of 1.25 while
+  /// the readings refute it (BandCheck), then one step more as a margin (the check only sees
+  /// misses beyond the reading's own interval), at most 0.4 fs. A given cut-off is used as is.
   double cutoff_hz = 0.0;
   /// Differentiator taps (odd; 0: auto) and band edges (Hz); 0: pass = cutoff, stop = min(2.5
   /// cutoff, 0.45 fs). Auto is the odd number nearest 6 fs / (stop - pass), in 31..301 (the
@@ -53,8 +55,19 @@ struct DerivativePipelineOptions {
   std::string validate() const;
 };
 
+/// The data's own check of the band assumption: the true angle lies within the reading's error
+/// interval, so a sample whose q bound misses that interval proves the bound wrong there (a
+/// cut-off too low for the motion, or a glitch). The check cannot prove the assumption; it only
+/// catches misses.
+struct BandCheck {
+  int refuted = 0;          ///< samples whose q bound misses the reading's interval
+  int worst = -1;           ///< index (into the estimate's samples) of the widest miss
+  double worst_miss = 0.0;  ///< the gap between the two intervals there (rad)
+};
+
 struct JointEstimate {
   std::vector<Interval> q, dq, ddq;
+  BandCheck check;
 };
 
 struct DerivativeEstimate {
@@ -65,6 +78,9 @@ struct DerivativeEstimate {
   int dropped = 0;              ///< samples dropped near segment ends
   int segments = 0;             ///< uniform segments filtered
   double fs = 0.0;              ///< sampling rate (Hz) of the (first) segment
+  double cutoff_hz = 0.0;       ///< the Butterworth cut-off used there (Hz)
+  /// Automatic cut-offs the readings refuted before `cutoff_hz` was chosen (Hz), in order.
+  std::vector<double> refuted_cutoffs;
   /// Quantisation gains ||g||_1 of q, dq, ddq (dimensionless, 1/s, 1/s^2).
   double gain_q = 0.0, gain_dq = 0.0, gain_ddq = 0.0;
   /// The designs used.

@@ -240,7 +240,8 @@ Recording load_recording(const std::string& path, const std::string& format) {
   throw std::invalid_argument("expected --format spec or qube-servo2, got '" + format + "'");
 }
 
-std::vector<std::pair<int, int>> uniform_segments(const std::vector<double>& t, double tolerance) {
+std::vector<std::pair<int, int>> uniform_segments(const std::vector<double>& t, double tolerance,
+                                                  double jitter_allowance) {
   std::vector<std::pair<int, int>> out;
   const int n = static_cast<int>(t.size());
   if (n < 2) return {{0, n}};
@@ -251,7 +252,7 @@ std::vector<std::pair<int, int>> uniform_segments(const std::vector<double>& t, 
   const double median = sorted[sorted.size() / 2];
   int begin = 0;
   for (int i = 0; i + 1 < n; ++i) {
-    if (std::fabs(dt[i] - median) > tolerance * median) {
+    if (std::fabs(dt[i] - median) > std::max(tolerance * median, jitter_allowance)) {
       out.emplace_back(begin, i + 1);
       begin = i + 1;
     }

@@ -85,8 +85,11 @@ Recording load_recording(const std::string& path, const std::string& format);
 
 /// Contiguous runs of a recording with a uniform sampling interval: [begin, end) index pairs.
 /// A new segment starts wherever an interval differs from the median interval by more than
-/// `tolerance` (relative); the intervals inside a segment are uniform to that tolerance.
+/// `tolerance` (relative) and by more than `jitter_allowance` (s): an interval between two
+/// samples each time-stamped within e of its true time departs by up to 2e, which the declared
+/// time uncertainty already covers, so callers pass 2e there.
 std::vector<std::pair<int, int>> uniform_segments(const std::vector<double>& t,
-                                                  double tolerance = 0.02);
+                                                  double tolerance = 0.02,
+                                                  double jitter_allowance = 0.0);
 
 }  // namespace vnmpc

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "reports/tables.h"
+
 namespace vnmpc::cli {
 
 namespace {
@@ -18,6 +20,52 @@ void status(const std::string& line) {
 }
 
 void set_quiet(bool quiet) { g_quiet = quiet; }
+
+void require_band_check(const Recording& rec, const DerivativeEstimate& est) {
+  struct Joint {
+    const JointEstimate* estimate;
+    const char* name;
+    int column;  // the angle's column in both formats (SPEC: t,y1,y3; QUBE: V,theta,alpha)
+    double count;
+  };
+  const double two_pi = 2.0 * 3.14159265358979323846;
+  const Joint joints[] = {{&est.y1, "y1", 2, two_pi / rec.meta.encoder_cpr_y1},
+                          {&est.y3, "y3", 3, two_pi / rec.meta.encoder_cpr_y3}};
+  const Joint* worst = nullptr;
+  for (const Joint& j : joints) {
+    if (j.estimate->check.refuted == 0) continue;
+    if (!worst ||
+        j.estimate->check.worst_miss / j.count > worst->estimate->check.worst_miss / worst->count)
+      worst = &j;
+  }
+  std::string refuted;
+  for (double f : est.refuted_cutoffs)
+    refuted += (refuted.empty() ? "" : ", ") + reports::fmt(f, 3);
+  if (!worst) {
+    if (!refuted.empty()) {
+      status(rec.source + ": the readings refute the filters' bounds at cut-off " + refuted +
+             " Hz; using " + reports::fmt(est.cutoff_hz, 3) +
+             " Hz (one step above the first "
+             "unrefuted one)");
+    }
+    return;
+  }
+  const BandCheck& c = worst->estimate->check;
+  const int i = est.index[static_cast<std::size_t>(c.worst)];
+  const int line = rec.lines.empty() ? i + 1 : rec.lines[static_cast<std::size_t>(i)];
+  const int misses = est.y1.check.refuted + est.y3.check.refuted;
+  throw UsageError(rec.source + ":" + std::to_string(line) + ":" + std::to_string(worst->column) +
+                   ": the filtered " + worst->name + " misses the reading by " +
+                   reports::fmt(c.worst_miss / worst->count, 3) + " counts beyond its bound (" +
+                   std::to_string(misses) + " samples): the motion has content above " +
+                   reports::fmt(est.cutoff_hz / 2.0, 3) + " Hz (half the " +
+                   reports::fmt(est.cutoff_hz, 3) +
+                   " Hz cut-off), so the filters' bounds do not hold; " +
+                   (refuted.empty() ? std::string("raise --cutoff")
+                                    : "the automatic cut-off tried " + refuted +
+                                          " Hz, up to 0.4 fs: the recording has motion (or a "
+                                          "glitch) no cut-off here can bound"));
+}
 
 void status_inline(const std::string& line) {
   if (!g_quiet) std::cerr << '\r' << line << "\x1b[K" << std::flush;

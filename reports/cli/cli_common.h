@@ -8,6 +8,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "filters/derivative_pipeline.h"
+#include "filters/recording.h"
 #include "model/interval.h"
 #include "model/validated_integrator.h"
 
@@ -60,6 +62,12 @@ std::vector<vnmpc::Interval> parse_box(const std::string& text, std::size_t coun
 /// UsageError naming `flag` otherwise.
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag,
                                   std::size_t min_count, std::size_t max_count);
+
+/// Refuses filtered estimates whose q bound misses a reading's own interval (the band
+/// assumption of the filters' bounds is then false, and nothing built on them is guaranteed):
+/// throws UsageError naming the recording's file:line:column of the widest miss, the count of
+/// misses and the cut-off to raise.
+void require_band_check(const Recording& rec, const DerivativeEstimate& est);
 
 /// A progress or status line on standard error (suppressed by --quiet).
 void status(const std::string& line);

@@ -55,7 +55,10 @@ int run_coverage(const CoverageCliOptions& o) {
   for (const auto& path : o.recordings) {
     Recording rec = load_recording(path, o.format);
     if (o.encoder_cpr > 0.0) rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
-    if (o.y0.empty()) ests.push_back(estimate_derivatives(rec));
+    if (o.y0.empty()) {
+      ests.push_back(estimate_derivatives(rec));
+      require_band_check(rec, ests.back());
+    }
     recs.push_back(std::move(rec));
   }
   std::vector<reports::CoverageRow> rows;

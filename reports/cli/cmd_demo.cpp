@@ -224,7 +224,10 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
   StageResult r{"identification (Table 1)", true, {}};
   FurutaPendulum model;
   std::vector<DerivativeEstimate> ests;
-  for (const auto& rec : d.train) ests.push_back(estimate_derivatives(rec));
+  for (const auto& rec : d.train) {
+    ests.push_back(estimate_derivatives(rec));
+    require_band_check(rec, ests.back());
+  }
   ParamBox prior;
   for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
   reports::IdentificationSettings settings;

@@ -40,6 +40,7 @@ int run_filter(const FilterOptions& o) {
   if (o.rm > 0.0) rec.meta.rm = o.rm;
   if (const std::string why = o.pipeline.validate(); !why.empty()) throw UsageError(why);
   const DerivativeEstimate e = estimate_derivatives(rec, o.pipeline);
+  require_band_check(rec, e);
   std::ostringstream csv;
   csv << "t";
   for (const char* j : {"y1", "y3"}) {
@@ -139,7 +140,8 @@ Subcommand add_filter(CLI::App& root) {
   app->add_option("--rm", o->rm, "Motor resistance (Ohm)");
   app->add_option("--order", o->pipeline.butter_order, "Butterworth order")->capture_default_str();
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
-                  "Butterworth cut-off (Hz); default min(fs/10, 15)");
+                  "Butterworth cut-off (Hz); default automatic: min(fs/5, 15), raised while the "
+                  "readings refute it");
   app->add_option("--numtaps", o->pipeline.numtaps, "Differentiator taps (odd)")
       ->capture_default_str();
   app->add_option("--pass", o->pipeline.pass_hz,

@@ -73,6 +73,7 @@ int run_identify(IdentifyOptions o) {
     Recording rec = load_recording(path, o.format);
     if (o.encoder_cpr > 0.0) rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
     DerivativeEstimate est = estimate_derivatives(rec, o.pipeline);
+    require_band_check(rec, est);
     status("identify: " + path + ": " + std::to_string(est.t.size()) + " samples (" +
            reports::fmt(est.fs, 4) + " Hz, " + std::to_string(est.differentiator.size()) +
            "-tap differentiator)");
@@ -150,7 +151,8 @@ Subcommand add_identify(CLI::App& root) {
                   "and the preconditioned system only")
       ->capture_default_str();
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
-                  "Butterworth cut-off of the filters (Hz); default min(fs/10, 15)");
+                  "Butterworth cut-off of the filters (Hz); default automatic: min(fs/5, 15), "
+                  "raised while the readings refute it");
   app->add_option("--precision", o->sivia.precision,
                   "Relative box size below which SIVIA stops bisecting")
       ->capture_default_str();

@@ -25,6 +25,9 @@ grep -q "none.csv:1:1: cannot open" "$tmp/err" && passed=$((passed + 1)) || { fa
 expect 2 "filter too short" -- "$vnmpc" filter "$tmp/in.csv" --out "$tmp/x.csv"
 expect 2 "filter unknown format" -- "$vnmpc" filter "$rec" --format nope --out "$tmp/x.csv"
 expect 2 "filter refuses to overwrite its input" -- "$vnmpc" filter "$rec" --out "$rec"
+expect 2 "filter at a cut-off the readings refute" -- "$vnmpc" filter "$src/data/identification.csv" --cutoff 5 --out "$tmp/low.csv"
+expect_one_line "filter at a cut-off the readings refute"
+[ ! -e "$tmp/low.csv" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: filter wrote output for a refuted cut-off"; }
 expect 0 "dsp differentiator" -- "$vnmpc" -q dsp differentiator --numtaps 21 --fs 100 --pass 10 --stop 20
 [ "$(wc -l <"$tmp/out")" -eq 21 ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: 21 taps printed"; }
 expect 2 "dsp differentiator bad bands" -- "$vnmpc" dsp differentiator --numtaps 21 --fs 100 --pass 30 --stop 20

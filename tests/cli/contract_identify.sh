@@ -20,3 +20,9 @@ expect 2 "identify bad model error" -- "$vnmpc" identify "$src/data/identificati
 expect 2 "identify missing recording" -- "$vnmpc" identify "$tmp/none.csv" --out "$tmp/id4"
 expect 2 "identify bad method" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id5" --method best
 expect_one_line "identify bad method"
+# A cut-off below the motion's band: the readings themselves refute the filters' bounds, so
+# nothing is identified from them (exit 2, the file, line and column of the widest miss).
+expect 2 "identify a cut-off the readings refute" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id6" --cutoff 6
+expect_one_line "identify a cut-off the readings refute"
+grep -q "identification.csv:[0-9]*:2: the filtered y1 misses the reading by .* raise --cutoff" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: refuted cut-off message: $(cat "$tmp/err")"; }
+[ ! -e "$tmp/id6" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for a refuted cut-off"; }

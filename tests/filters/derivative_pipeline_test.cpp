@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "filters/synthetic_plant.h"
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
@@ -161,6 +162,82 @@ TEST(DerivativePipeline, RealQubeRecordingsFilterEndToEnd) {
     ++files;
   }
   EXPECT_EQ(files, 15);
+}
+
+TEST(DerivativePipeline, BandCheckPassesAtTheDefaultCutoffAndCatchesALowOne) {
+  // The check compares each q bound with the reading's own interval, which holds the truth: a
+  // miss proves the bound wrong. At the default cut-off nothing misses (100 Hz to 2 kHz, every
+  // scenario, ideal and rich); on the identification experiment a 6 Hz cut-off removes motion
+  // the bounds assume absent, and the check must say so, at a sample where the bound really
+  // excludes the truth.
+  int recordings = 0;
+  double worst_coverage = 100.0;
+  for (double fs : {100.0, 500.0, 2000.0}) {
+    for (const char* scenario : {"identification", "a", "b", "c", "d"}) {
+      for (bool ideal : {true, false}) {
+        PlantOptions po;
+        po.seed = 2;
+        po.fs_hz = fs;
+        po.ideal = ideal;
+        const SyntheticRecording r = generate_recording(scenario, po);
+        const DerivativeEstimate e = estimate_derivatives(r.recording);
+        EXPECT_EQ(e.y1.check.refuted + e.y3.check.refuted, 0) << scenario << " at " << fs;
+        // The same recordings, the bounds against the truth (the rich plant's time stamps carry
+        // its jitter, which must not split the recording into pieces too short to filter).
+        EXPECT_EQ(e.segments, 1) << scenario << " at " << fs;
+        long inside = 0, total = 0;
+        for (std::size_t k = 0; k < e.t.size(); ++k) {
+          const auto& y = r.truth.states[static_cast<std::size_t>(e.index[k])];
+          inside += e.y1.q[k].contains(y[0]) + e.y1.dq[k].contains(y[1]) +
+                    e.y3.q[k].contains(y[2]) + e.y3.dq[k].contains(y[3]);
+          total += 4;
+        }
+        EXPECT_GE(100.0 * inside / total, 99.9) << scenario << " at " << fs;
+        worst_coverage = std::min(worst_coverage, 100.0 * inside / total);
+        ++recordings;
+      }
+    }
+  }
+  PlantOptions po;
+  po.seed = 1;
+  po.ideal = true;
+  const SyntheticRecording r = generate_recording("identification", po);
+  DerivativePipelineOptions low;
+  low.cutoff_hz = 6.0;
+  const DerivativeEstimate e = estimate_derivatives(r.recording, low);
+  const BandCheck& c = e.y1.check;
+  ASSERT_GT(c.refuted, 0);
+  const double count = 2 * std::numbers::pi / r.recording.meta.encoder_cpr_y1;
+  EXPECT_GT(c.worst_miss, count);
+  const int i = e.index[static_cast<std::size_t>(c.worst)];
+  EXPECT_FALSE(e.y1.q[static_cast<std::size_t>(c.worst)].contains(
+      r.truth.states[static_cast<std::size_t>(i)][0]));
+  // At 40 Hz (below the 100 Hz-2 kHz the pipeline is made for) the default 8 Hz is refuted by
+  // the readings: the automatic cut-off rises until they no longer refute it, then one step more.
+  // The check is necessary, not sufficient: the truth's coverage there is printed, not required
+  // (99.3 % when measured; the 5.8 Hz sine is too close to the 20 Hz Nyquist rate).
+  PlantOptions slow = po;
+  slow.seed = 2;
+  slow.fs_hz = 40.0;
+  const SyntheticRecording r40 = generate_recording("identification", slow);
+  const DerivativeEstimate e40 = estimate_derivatives(r40.recording);
+  ASSERT_FALSE(e40.refuted_cutoffs.empty());
+  EXPECT_DOUBLE_EQ(e40.refuted_cutoffs.front(), 8.0);
+  EXPECT_GT(e40.cutoff_hz, e40.refuted_cutoffs.back());
+  EXPECT_EQ(e40.y1.check.refuted + e40.y3.check.refuted, 0);
+  long inside40 = 0;
+  for (std::size_t k = 0; k < e40.t.size(); ++k) {
+    const auto& y = r40.truth.states[static_cast<std::size_t>(e40.index[k])];
+    inside40 += e40.y1.q[k].contains(y[0]) + e40.y1.dq[k].contains(y[1]) +
+                e40.y3.q[k].contains(y[2]) + e40.y3.dq[k].contains(y[3]);
+  }
+  std::printf("[figure] 40 Hz: cut-off %.3g Hz refuted, %.3g Hz used, truth in %.2f %% of q, dq\n",
+              e40.refuted_cutoffs.back(), e40.cutoff_hz, 100.0 * inside40 / (4.0 * e40.t.size()));
+  std::printf(
+      "[figure] band check: 0 misses on %d recordings at the default cut-off (truth in "
+      "at least %.3f %% of their q, dq bounds); at 6 Hz on the identification experiment "
+      "%d y1 samples miss, the widest by %.1f counts\n",
+      recordings, worst_coverage, c.refuted, c.worst_miss / count);
 }
 
 }  // namespace
