@@ -171,13 +171,14 @@ StageResult filter_stage(const DemoData& d, reports::OutputSet& out,
   recs.emplace_back(d.validation.front().source, d.validation.front());
   for (const auto& [label, rec] : recs) {
     const DerivativeEstimate e = estimate_derivatives(rec);
-    rows.push_back(
-        {label, reports::fmt(e.fs, 4) + " Hz, " + std::to_string(e.differentiator.size()) + " taps",
-         std::to_string(e.t.size()), std::to_string(e.dropped),
-         reports::fmt(median_width(e.y3.q), 3), reports::fmt(median_width(e.y3.dq), 3),
-         reports::fmt(median_width(e.y3.ddq), 3),
-         reports::fmt(e.gain_q, 3) + ", " + reports::fmt(e.gain_dq, 3) + ", " +
-             reports::fmt(e.gain_ddq, 3)});
+    rows.push_back({label,
+                    reports::fmt(e.fs, 4) + " Hz, cut-off " + reports::fmt(e.cutoff_hz, 3) +
+                        " Hz, " + std::to_string(e.differentiator.size()) + " taps",
+                    std::to_string(e.t.size()), std::to_string(e.dropped),
+                    reports::fmt(median_width(e.y3.q), 3), reports::fmt(median_width(e.y3.dq), 3),
+                    reports::fmt(median_width(e.y3.ddq), 3),
+                    reports::fmt(e.gain_q, 3) + ", " + reports::fmt(e.gain_dq, 3) + ", " +
+                        reports::fmt(e.gain_ddq, 3)});
   }
   // Figure: the pendulum speed with its bounds over two seconds of the bundled recording.
   {
@@ -206,10 +207,12 @@ StageResult filter_stage(const DemoData& d, reports::OutputSet& out,
         "Parks-McClellan differentiator (its length from the sampling rate: the gain on a 1-3 Hz "
         "motion within 1e-4 of 1 from 100 Hz to 2 kHz) applied twice; each value carries its "
         "quantisation bound (propagated through the filters) plus the declared approximation "
-        "allowance.\n\n"
+        "allowance, which assumes no motion above half the cut-off; every recording is checked "
+        "against its own readings, which refute a bound that misses them (the cut-off then "
+        "rises).\n\n"
      << reports::markdown_table(
-            {"recording", "rate, differentiator", "samples kept", "dropped at ends", "median w(y3)",
-             "median w(dy3)", "median w(ddy3)", "quantisation gains q, dq, ddq"},
+            {"recording", "rate, cut-off, differentiator", "samples kept", "dropped at ends",
+             "median w(y3)", "median w(dy3)", "median w(ddy3)", "quantisation gains q, dq, ddq"},
             rows);
   md << "\n![dy3 with bounds](filter_dy3.png)\n";
   r.markdown = md.str();
@@ -301,6 +304,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   for (std::size_t k = 0; k < d.validation.size(); ++k) {
     const Recording& rec = d.validation[k];
     const DerivativeEstimate est = estimate_derivatives(rec);
+    require_band_check(rec, est);
     std::vector<reports::CoverageRow> one;  // paper mode per set, for the figure
     for (const Set& set : sets) {
       progress.line("demo: coverage of " + d.validation_names[k] + " by the " + set.name +
