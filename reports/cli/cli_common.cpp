@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -28,7 +29,7 @@ void require_band_check(const Recording& rec, const DerivativeEstimate& est) {
     int column;  // the angle's column in both formats (SPEC: t,y1,y3; QUBE: V,theta,alpha)
     double count;
   };
-  const double two_pi = 2.0 * 3.14159265358979323846;
+  const double two_pi = 2.0 * std::numbers::pi;
   const Joint joints[] = {{&est.y1, "y1", 2, two_pi / rec.meta.encoder_cpr_y1},
                           {&est.y3, "y3", 3, two_pi / rec.meta.encoder_cpr_y3}};
   const Joint* worst = nullptr;
@@ -44,9 +45,7 @@ void require_band_check(const Recording& rec, const DerivativeEstimate& est) {
   if (!worst) {
     if (!refuted.empty()) {
       status(rec.source + ": the readings refute the filters' bounds at cut-off " + refuted +
-             " Hz; using " + reports::fmt(est.cutoff_hz, 3) +
-             " Hz (one step above the first "
-             "unrefuted one)");
+             " Hz; using " + reports::fmt(est.cutoff_hz, 3) + " Hz");
     }
     return;
   }

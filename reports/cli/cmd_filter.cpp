@@ -62,7 +62,8 @@ int run_filter(const FilterOptions& o) {
   out.add(o.out, csv.str());
   out.commit();
   status("filter: " + std::to_string(e.t.size()) + " samples in " + std::to_string(e.segments) +
-         " uniform segment(s) at " + reports::fmt(e.fs, 4) + " Hz, " + std::to_string(e.dropped) +
+         " uniform segment(s) at " + reports::fmt(e.fs, 4) + " Hz, cut-off " +
+         reports::fmt(e.cutoff_hz, 3) + " Hz, " + std::to_string(e.dropped) +
          " dropped near segment ends; quantisation gains " + reports::fmt(e.gain_q, 3) + ", " +
          reports::fmt(e.gain_dq, 3) + " /s, " + reports::fmt(e.gain_ddq, 3) + " /s^2");
   return 0;
