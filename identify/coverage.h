@@ -25,7 +25,8 @@ struct CoverageOptions {
   double horizon = 0.0;
   /// The component whose coverage is counted (an index into OeProblem::measured).
   int counted = 1;
-  /// Paper mode: at most this many parameter pieces, and seconds in all.
+  /// Paper mode: at most this many parameter pieces, and no more splitting after this many
+  /// seconds (pieces already queued still run: the union must cover the whole box).
   int max_pieces = 32;
   double max_seconds = 60.0;
   ValidatedIntegratorOptions integrator = default_integrator();

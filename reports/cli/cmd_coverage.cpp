@@ -176,7 +176,8 @@ Subcommand add_coverage(CLI::App& root) {
                   "One tube: at most this many parameter pieces")
       ->capture_default_str();
   app->add_option("--max-seconds", o->coverage.max_seconds,
-                  "One tube: time limit per recording (s)")
+                  "One tube: no more splitting after this many seconds per recording (the pieces "
+                  "already queued still run, so a run can take up to about twice this)")
       ->capture_default_str();
   return {app, [o] { return run_coverage(*o); }};
 }
