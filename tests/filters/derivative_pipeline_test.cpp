@@ -164,6 +164,17 @@ TEST(DerivativePipeline, RealQubeRecordingsFilterEndToEnd) {
   EXPECT_EQ(files, 15);
 }
 
+// Percentage of the q and dq bounds (both joints) that hold the synthetic plant's true state.
+double percent_inside_q_dq(const DerivativeEstimate& e, const PlantTruth& truth) {
+  long inside = 0;
+  for (std::size_t k = 0; k < e.t.size(); ++k) {
+    const auto& y = truth.states[static_cast<std::size_t>(e.index[k])];
+    inside += e.y1.q[k].contains(y[0]) + e.y1.dq[k].contains(y[1]) + e.y3.q[k].contains(y[2]) +
+              e.y3.dq[k].contains(y[3]);
+  }
+  return 100.0 * static_cast<double>(inside) / (4.0 * static_cast<double>(e.t.size()));
+}
+
 TEST(DerivativePipeline, BandCheckPassesAtTheDefaultCutoffAndCatchesALowOne) {
   // The check compares each q bound with the reading's own interval, which holds the truth: a
   // miss proves the bound wrong. At the default cut-off nothing misses (100 Hz to 2 kHz, every
@@ -185,15 +196,9 @@ TEST(DerivativePipeline, BandCheckPassesAtTheDefaultCutoffAndCatchesALowOne) {
         // The same recordings, the bounds against the truth (the rich plant's time stamps carry
         // its jitter, which must not split the recording into pieces too short to filter).
         EXPECT_EQ(e.segments, 1) << scenario << " at " << fs;
-        long inside = 0, total = 0;
-        for (std::size_t k = 0; k < e.t.size(); ++k) {
-          const auto& y = r.truth.states[static_cast<std::size_t>(e.index[k])];
-          inside += e.y1.q[k].contains(y[0]) + e.y1.dq[k].contains(y[1]) +
-                    e.y3.q[k].contains(y[2]) + e.y3.dq[k].contains(y[3]);
-          total += 4;
-        }
-        EXPECT_GE(100.0 * inside / total, 99.9) << scenario << " at " << fs;
-        worst_coverage = std::min(worst_coverage, 100.0 * inside / total);
+        const double inside = percent_inside_q_dq(e, r.truth);
+        EXPECT_GE(inside, 99.9) << scenario << " at " << fs;
+        worst_coverage = std::min(worst_coverage, inside);
         ++recordings;
       }
     }
@@ -225,14 +230,9 @@ TEST(DerivativePipeline, BandCheckPassesAtTheDefaultCutoffAndCatchesALowOne) {
   EXPECT_DOUBLE_EQ(e40.refuted_cutoffs.front(), 8.0);
   EXPECT_GT(e40.cutoff_hz, e40.refuted_cutoffs.back());
   EXPECT_EQ(e40.y1.check.refuted + e40.y3.check.refuted, 0);
-  long inside40 = 0;
-  for (std::size_t k = 0; k < e40.t.size(); ++k) {
-    const auto& y = r40.truth.states[static_cast<std::size_t>(e40.index[k])];
-    inside40 += e40.y1.q[k].contains(y[0]) + e40.y1.dq[k].contains(y[1]) +
-                e40.y3.q[k].contains(y[2]) + e40.y3.dq[k].contains(y[3]);
-  }
+  const double inside40 = percent_inside_q_dq(e40, r40.truth);
   std::printf("[figure] 40 Hz: cut-off %.3g Hz refuted, %.3g Hz used, truth in %.2f %% of q, dq\n",
-              e40.refuted_cutoffs.back(), e40.cutoff_hz, 100.0 * inside40 / (4.0 * e40.t.size()));
+              e40.refuted_cutoffs.back(), e40.cutoff_hz, inside40);
   std::printf(
       "[figure] band check: 0 misses on %d recordings at the default cut-off (truth in "
       "at least %.3f %% of their q, dq bounds); at 6 Hz on the identification experiment "
