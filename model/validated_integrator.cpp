@@ -303,10 +303,24 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       if (st.symbol_factors[c][0] == id || st.symbol_factors[c][1] == id) fold_symbol(c);
     }
   };
-  auto first_symbol = [&](auto&& kind) {
-    for (int c = 0; c < static_cast<int>(st.symbols.size()); ++c)
-      if (kind(st.symbol_param[c])) return c;
-    return -1;
+  // The symbol of a kind to fold next (Options::fold_smallest): the one whose share of the set's
+  // width, sum_i |a_ic| |sigma_c| / rad(box_i), is least; else the oldest.
+  auto next_to_fold = [&](auto&& kind) {
+    const int s_count = static_cast<int>(st.symbols.size());
+    int best = -1;
+    double least = 0.0;
+    for (int c = 0; c < s_count; ++c) {
+      if (!kind(st.symbol_param[c])) continue;
+      if (!options_.fold_smallest) return c;
+      double share = 0.0;
+      const double mag = st.symbols[c].mag();
+      for (int i = 0; i < n; ++i) {
+        const double rad = st.box[i].rad();
+        share += std::fabs(st.a[i * s_count + c]) * mag / (rad > 0.0 ? rad : 1e-300);
+      }
+      if (best < 0 || share < least) best = c, least = share;
+    }
+    return best;
   };
   constexpr int kRemainder = SetState::kRemainderSymbol;
   auto is_input = [m](int code) { return code < 0 && code >= -m; };
@@ -314,9 +328,9 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   std::vector<int> input_symbol(m, -1);
   for (int l = 0; l < m; ++l) {
     if (input[l].is_point()) continue;
-    // Fold the oldest input symbol into the remainder box when there are too many.
+    // Fold an input symbol into the remainder box when there are too many.
     if (st.input_symbols >= options_.max_input_symbols) {
-      const int oldest = first_symbol(is_input);
+      const int oldest = next_to_fold(is_input);
       if (oldest >= 0) {
         const int id = st.symbol_id[oldest];
         fold_symbol(oldest);
@@ -375,7 +389,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     int count = 0;
     for (int code : st.symbol_param) count += is_remainder(code);
     while (count > 0 && count + n > options_.remainder_symbol_steps * n) {
-      const int oldest = first_symbol(is_remainder);
+      const int oldest = next_to_fold(is_remainder);
       const int id = st.symbol_id[oldest];
       fold_symbol(oldest);
       fold_products_of(id);

@@ -74,14 +74,23 @@ struct ValidatedIntegratorOptions {
   double max_step = 0.1;
   /// At most this many steps per call to advance().
   int max_steps = 200000;
-  /// Input symbols older than this many control steps are folded into the remainder box.
+  /// At most this many input symbols (one per control step with an uncertain input) are kept;
+  /// beyond, one is folded into the remainder box (see fold_smallest).
   int max_input_symbols = 16;
   /// Before each wide step, the remainder B r becomes n symbols of their own (B r = B m +
   /// B (r - m) exactly, r then the point m = mid r), carried linearly from then on instead of
-  /// being wrapped into the QR basis step after step; those of the last
-  /// `remainder_symbol_steps` steps are kept, older ones folded back into r. 0: off. Each kept
+  /// being wrapped into the QR basis step after step; `remainder_symbol_steps` steps' worth (n
+  /// each) are kept, the others folded back into r (see fold_smallest). 0: off. Each kept
   /// step adds n symbols to the affine pass (B3i with 1: 1.04 -> 1.2 ms, w(y4) 11.0 -> 4.96).
   int remainder_symbol_steps = 1;
+  /// When there are more input or remainder symbols than kept (max_input_symbols,
+  /// remainder_symbol_steps), fold the one with the least share of the set's width (sum over
+  /// states of |sensitivity| x radius / the state's radius, as in zonotope order reduction)
+  /// instead of the oldest. Old symbols are often the large ones (the flow has stretched them), and
+  /// boxing a large one into r is the wrapping effect: scenario (a) under the LSMI point, one tube
+  /// from the first filtered sample, reaches 3.27 s (the recording's end) instead of 2.10 s. Same
+  /// widths and times on B1-B4 (they fold rarely).
+  bool fold_smallest = true;
   /// Product symbols (second order in the uncertain parameters): on wide steps every pair of
   /// uncertain parameters, and every uncertain parameter with every input and remainder symbol,
   /// gets a symbol e_st = e_s e_t of its own, on which the affine pass carries the bilinear terms

@@ -182,6 +182,17 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
          "0.085 s instead of 0.068 s, at 8x the time per integration)")
       ->check(CLI::IsMember({"on", "off"}))
       ->default_str(options.product_symbols ? "on" : "off");
+  app.add_option("--input-symbols", options.max_input_symbols,
+                 "Keep at most this many input symbols (one per control step with an uncertain "
+                 "input); beyond, one is folded into the remainder box")
+      ->capture_default_str();
+  app.add_option_function<std::string>(
+         "--fold", [&options](const std::string& v) { options.fold_smallest = v == "smallest"; },
+         "Which input or remainder symbol to fold when there are too many: the one with the "
+         "least share of the set's width, or the oldest (a long tube of a narrow box: scenario "
+         "(a) under the LSMI point reaches 3.27 s instead of 2.10 s with smallest)")
+      ->check(CLI::IsMember({"smallest", "oldest"}))
+      ->default_str(options.fold_smallest ? "smallest" : "oldest");
 }
 
 }  // namespace vnmpc::cli

@@ -353,6 +353,42 @@ TEST(ValidatedIntegrator, RejectsBadOptionsAndSizes) {
   EXPECT_THROW(ok.initial({Interval(0.0)}, paper_parameters().values), std::invalid_argument);
 }
 
+// Coverage's setting: a free swing from a measured state box (the filters' bounds at scenario
+// (a)'s first filtered sample), point parameters, the recorded input's +-0.002 N*m held per 4 ms
+// step, 16 steps of remainder symbols. Folding the symbol with the least share of the width
+// (Options::fold_smallest) instead of the oldest is sound either way and carries the tube
+// further: the oldest symbols are the ones the swing has stretched.
+TEST(ValidatedIntegrator, FoldingTheSmallestSymbolIsSoundAndCarriesTheTubeFurther) {
+  FurutaPendulum model;
+  const auto mid = paper_parameters().midpoint().values;
+  const std::vector<Interval> y0{Interval(0.0453, 0.0461), Interval(-0.23, -0.14),
+                                 Interval(-0.3353, -0.3343), Interval(-8.36, -8.03)};
+  const double dt = 0.004, t_end = 2.0;
+  const std::vector<std::vector<Interval>> inputs(static_cast<std::size_t>(t_end / dt),
+                                                  {Interval(-0.002, 0.002)});
+  double reached[2] = {0.0, 0.0};
+  long trajectories = 0;
+  for (int smallest = 0; smallest < 2; ++smallest) {
+    ValidatedIntegratorOptions o;
+    o.min_step = 1e-7;
+    o.remainder_symbol_steps = 16;
+    o.fold_smallest = smallest == 1;
+    ValidatedIntegrator integrator(model, o);
+    SetState st = integrator.initial(y0, mid, 0.0, true);
+    for (std::size_t j = 0; j < inputs.size(); ++j) {
+      if (!integrator.advance(st, mid, inputs[j], std::min(t_end, (j + 1) * dt)).ok()) break;
+    }
+    reached[smallest] = st.t;
+    check_case(model,
+               {smallest ? "swing/smallest" : "swing/oldest", y0, mid, inputs, dt, t_end, 150}, o,
+               trajectories, true);
+  }
+  std::printf("[folding] tube reached %.3f s folding the oldest, %.3f s the smallest (of %.1f)\n",
+              reached[0], reached[1], t_end);
+  EXPECT_GE(reached[1], t_end);         // measured: the whole 2 s
+  EXPECT_LT(reached[0], 0.75 * t_end);  // measured: 1.09 s
+}
+
 TEST(ValidatedIntegrator, PartitioningTightensTheConstantInputCase) {
   FurutaPendulum model;
   for (const auto& p : benchmark_problems()) {
