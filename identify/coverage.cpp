@@ -10,6 +10,7 @@ namespace vnmpc {
 ValidatedIntegratorOptions CoverageOptions::default_integrator() {
   ValidatedIntegratorOptions o = OutputErrorOptions::default_integrator();
   o.remainder_symbol_steps = 64;
+  o.max_input_symbols = 64;
   return o;
 }
 

@@ -30,9 +30,11 @@ struct CoverageOptions {
   int max_pieces = 32;
   double max_seconds = 60.0;
   ValidatedIntegratorOptions integrator = default_integrator();
-  /// The output-error integrator with the remainder of the last 64 steps kept as symbols: with
-  /// the initial state as symbols of its own (always, here) a 1 %-of-the-paper box swings for 4 s
-  /// instead of stopping near 1 s.
+  /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
+  /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of
+  /// its own (always, here), and the least significant symbol folded first: a box of 1 % of the
+  /// paper's widths spans all 4 s of each bundled scenario released at rest (one piece, 27-29
+  /// s), where 16 input symbols stopped (a) and (c) at 2.9 s and folding the oldest at 1.5 s.
   static ValidatedIntegratorOptions default_integrator();
   std::string validate() const;
 };

@@ -1,0 +1,109 @@
+// Coverage (identify/coverage.h) on recordings of the ideal plant, whose model is the one the
+// tubes run: a sound tube of the true parameters covers every sample it reaches, in one tube from
+// rest and in horizon mode; the same count with a wrong parameter misses samples (so the count
+// can fail); and the one tube of the true point with the recorded input's uncertainty spans the
+// whole recording (folding the oldest symbol first instead of the least significant, it stopped
+// at 1.76 s of 4).
+
+#include "identify/coverage.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/synthetic_plant.h"
+#include "model/parameter_set.h"
+
+namespace vnmpc {
+namespace {
+
+SyntheticRecording ideal_recording(const std::string& scenario) {
+  PlantOptions o;
+  o.seed = 3;
+  o.ideal = true;
+  SyntheticRecording r = generate_recording(scenario, o);
+  // The exact torque, declared +-0.002 N*m uncertain as the bundled recordings are: sound (the
+  // intervals hold it) and it gives every sample period an input symbol of its own.
+  r.recording.meta.input_uncertainty = 0.002;
+  return r;
+}
+
+std::vector<Interval> point(const std::vector<double>& p) {
+  std::vector<Interval> out;
+  for (double v : p) out.emplace_back(v);
+  return out;
+}
+
+// Released at rest: the angles within a count of the true start, the speeds 0.
+OeProblem from_rest(const SyntheticRecording& r) {
+  const auto& y = r.truth.states.front();
+  const double count = 2.0 * std::acos(-1.0) / r.recording.meta.encoder_cpr_y3;
+  const std::vector<Interval> y0{Interval(y[0] - count, y[0] + count), Interval(0.0),
+                                 Interval(y[2] - count, y[2] + count), Interval(0.0)};
+  return pendulum_oe_problem_from_start({&r.recording}, y0, {0.0, 0.0});
+}
+
+TEST(Coverage, TheTrueModelsTubeCoversEverySampleOfTheWholeRecording) {
+  for (const std::string scenario : {"a"}) {
+    const SyntheticRecording r = ideal_recording(scenario);
+    const OeProblem problem = from_rest(r);
+    CoverageOptions o;
+    o.max_pieces = 1;
+    const std::vector<CoverageResult> res = coverage(problem, point(r.truth.params), o);
+    ASSERT_EQ(res.size(), 1u);
+    const CoverageResult& c = res.front();
+    std::printf(
+        "[coverage] scenario %s, true point, one tube: %ld of %ld samples covered, tube to "
+        "%.3f of %.3f s, %.2f s\n",
+        scenario.c_str(), c.n_q, c.n_t, c.t_reached, c.t_end, c.seconds);
+    EXPECT_EQ(c.n_q, c.n_t) << scenario;
+    EXPECT_EQ(c.n_t, c.samples) << scenario;  // measured: the whole 4 s
+    EXPECT_DOUBLE_EQ(c.t_reached, c.t_end) << scenario;
+
+    // A wrong model: mug 3 % high (the swing's frequency 1.5 % off). Its tube is as narrow, so
+    // the same count must miss samples.
+    std::vector<double> wrong = r.truth.params;
+    wrong[4] *= 1.03;
+    const CoverageResult w = coverage(problem, point(wrong), o).front();
+    std::printf("[coverage] scenario %s, mug 3 %% high: %ld of %ld covered\n", scenario.c_str(),
+                w.n_q, w.n_t);
+    EXPECT_LT(w.n_q, w.n_t) << scenario;
+  }
+}
+
+TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
+  SyntheticRecording r = ideal_recording("c");
+  // Its first 2.5 s (1 s left once the filters' edges are dropped), to keep the test short.
+  Recording& rec = r.recording;
+  std::size_t keep = 0;
+  while (keep < rec.t.size() && rec.t[keep] <= 2.5) ++keep;
+  rec.t.resize(keep);
+  rec.y1.resize(keep);
+  rec.y3.resize(keep);
+  rec.input.resize(keep);
+  const DerivativeEstimate est = estimate_derivatives(r.recording);
+  const OeProblem problem = pendulum_oe_problem({&r.recording}, {&est}, {0.0, 0.0});
+  CoverageOptions o;
+  o.horizon = 0.16;
+  // A box of 2 % of the paper's widths around the truth.
+  std::vector<Interval> box;
+  const auto paper = paper_parameters().values;
+  for (std::size_t j = 0; j < paper.size(); ++j)
+    box.emplace_back(r.truth.params[j] - 0.02 * paper[j].rad(),
+                     r.truth.params[j] + 0.02 * paper[j].rad());
+  {
+    const std::vector<Interval>& params = box;
+    const CoverageResult c = coverage(problem, params, o).front();
+    std::printf(
+        "[coverage] scenario c, horizon 0.16 s, 2 %% box: %ld of %ld covered, %ld of %ld "
+        "samples reached, %d of %d restarts cut short\n",
+        c.n_q, c.n_t, c.n_t, c.samples, c.failed_restarts, c.restarts);
+    EXPECT_EQ(c.n_q, c.n_t);
+    EXPECT_GE(c.n_t, c.samples * 99 / 100);
+  }
+}
+
+}  // namespace
+}  // namespace vnmpc
