@@ -179,6 +179,8 @@ Subcommand add_coverage(CLI::App& root) {
                   "One tube: no more splitting after this many seconds per recording (the pieces "
                   "already queued still run, so a run can take up to about twice this)")
       ->capture_default_str();
+  // The integrator's settings, with coverage's defaults (64 remainder steps, 64 input symbols).
+  add_integrator_options(*app, o->coverage.integrator);
   return {app, [o] { return run_coverage(*o); }};
 }
 

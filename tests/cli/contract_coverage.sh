@@ -1,0 +1,19 @@
+# Sourced by cli_contract.sh: vnmpc coverage.
+data="$src/data"
+# The paper's box released at rest in scenario (b): one piece, sound, so 100 % of what it reaches.
+expect 0 "coverage json" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 1 --json
+grep -q '"coverage_percent": 100' "$tmp/out" && grep -q '"t_reached"' "$tmp/out" && grep -q '"pieces": 1' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --json fields"; sed 's/^/    /' "$tmp/out" | head -20; }
+expect 0 "coverage png" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 1 --png "$tmp/cov"
+[ -s "$tmp/cov/coverage_scenario_b.png" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --png wrote its figure"; }
+grep -q "| 100 % |" "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage table row"; }
+expect 2 "coverage negative horizon" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon -1
+expect_one_line "coverage negative horizon"
+expect 2 "coverage y0 with horizon" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon 0.16 --y0 0,0,0,0
+expect_one_line "coverage y0 with horizon"
+expect 2 "coverage missing params file" -- "$vnmpc" coverage --params "$tmp/none.json" "$data/scenario_b.csv" --png "$tmp/cov2"
+grep -q "none.json:1:1:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage params error names file:line:col"; }
+[ ! -e "$tmp/cov2" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage error wrote output"; }
+expect 2 "coverage bad integrator option" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --input-symbols 0
+expect_one_line "coverage bad integrator option"
+expect 2 "coverage bad fold" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --fold newest
+expect_one_line "coverage bad fold"
