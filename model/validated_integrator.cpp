@@ -330,10 +330,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     if (input[l].is_point()) continue;
     // Fold an input symbol into the remainder box when there are too many.
     if (st.input_symbols >= options_.max_input_symbols) {
-      const int oldest = next_to_fold(is_input);
-      if (oldest >= 0) {
-        const int id = st.symbol_id[oldest];
-        fold_symbol(oldest);
+      const int c = next_to_fold(is_input);
+      if (c >= 0) {
+        const int id = st.symbol_id[c];
+        fold_symbol(c);
         fold_products_of(id);
         --st.input_symbols;
       }
@@ -389,9 +389,9 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     int count = 0;
     for (int code : st.symbol_param) count += is_remainder(code);
     while (count > 0 && count + n > options_.remainder_symbol_steps * n) {
-      const int oldest = next_to_fold(is_remainder);
-      const int id = st.symbol_id[oldest];
-      fold_symbol(oldest);
+      const int c = next_to_fold(is_remainder);
+      const int id = st.symbol_id[c];
+      fold_symbol(c);
       fold_products_of(id);
       --count;
     }

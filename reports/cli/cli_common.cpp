@@ -171,8 +171,8 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
                  "reaches 0.095 s instead of 0.085 s)")
       ->capture_default_str();
   app.add_option("--remainder-symbols", options.remainder_symbol_steps,
-                 "Keep the remainder of the last this many wide steps as symbols of their own "
-                 "instead of wrapping it (0: off; each step adds one symbol per state)")
+                 "Keep this many wide steps' worth of remainder as symbols of their own instead "
+                 "of wrapping it (0: off; each step adds one symbol per state)")
       ->capture_default_str();
   app.add_option_function<std::string>(
          "--product-symbols",
