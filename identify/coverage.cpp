@@ -1,8 +1,13 @@
 #include "identify/coverage.h"
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <chrono>
-#include <deque>
+#include <cmath>
+#include <memory>
 #include <stdexcept>
 
 namespace vnmpc {
@@ -28,9 +33,8 @@ namespace {
 /// One tube from sample `first` to `last` (or where it stops): the enclosure of component
 /// `state` at each sample after `first`; returns the last sample reached.
 int run_tube(ValidatedIntegrator& integ, const OeSeries& s, const std::vector<Interval>& params,
-             int first, int last, int state, std::vector<Interval>& out,
-             const std::vector<Interval>* y0 = nullptr) {
-  SetState st = integ.initial(y0 ? *y0 : s.states[static_cast<std::size_t>(first)], params,
+             int first, int last, int state, std::vector<Interval>& out) {
+  SetState st = integ.initial(s.states[static_cast<std::size_t>(first)], params,
                               s.t[static_cast<std::size_t>(first)], true);
   int reached = first;
   for (int i = first + 1; i <= last; ++i) {
@@ -45,6 +49,92 @@ int run_tube(ValidatedIntegrator& integ, const OeSeries& s, const std::vector<In
   return reached;
 }
 
+/// A piece of the paper mode's paving: a parameter box and an initial-state box, its tube of the
+/// counted component, and each component's share of the set's width where the tube stopped.
+struct Piece {
+  std::vector<Interval> p;  // parameters, then the initial state
+  int reached = 0;
+  std::vector<Interval> tube;
+  std::vector<double> share;
+};
+
+/// Runs a piece's tube from the series' start. A half of a cut piece keeps its parent's tube up
+/// to where the parent stopped (sound: the half's solutions are among the parent's), so a piece
+/// never reaches less than its parent; its own boxes, tighter, replace the parent's where it
+/// gets.
+void run_piece(ValidatedIntegrator& integ, const OeSeries& s, std::size_t np, int state,
+               Piece& piece) {
+  const std::vector<Interval> params(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
+  const std::vector<Interval> y0(piece.p.begin() + static_cast<long>(np), piece.p.end());
+  SetState st = integ.initial(y0, params, s.t.front(), true);
+  const int n = static_cast<int>(s.t.size());
+  int reached = 0;
+  for (int i = 1; i < n; ++i) {
+    if (!integ
+             .advance(st, params, s.inputs[static_cast<std::size_t>(i - 1)],
+                      s.t[static_cast<std::size_t>(i)])
+             .ok())
+      break;
+    piece.tube[static_cast<std::size_t>(i)] = st.box[static_cast<std::size_t>(state)];
+    reached = i;
+  }
+  piece.reached = std::max(piece.reached, reached);
+  // Each component's share of the width of the set where the tube stopped: sum over states of
+  // |sensitivity| x radius / the state's radius, over the component's symbol and half of each
+  // product symbol it is a factor of.
+  piece.share.assign(piece.p.size(), 0.0);
+  const std::size_t S = st.symbols.size(), nx = st.box.size();
+  auto component = [&](std::size_t c) -> long {
+    const int code = st.symbol_param[c];
+    if (code >= 0) return code;
+    if (code == SetState::kInitialSymbol && st.symbol_state[c] >= 0)
+      return static_cast<long>(np) + st.symbol_state[c];
+    return -1;
+  };
+  auto by_id = [&](int id) -> long {
+    const auto it = std::lower_bound(st.symbol_id.begin(), st.symbol_id.end(), id);
+    return it != st.symbol_id.end() && *it == id ? it - st.symbol_id.begin() : -1;
+  };
+  for (std::size_t c = 0; c < S; ++c) {
+    double w = 0.0;
+    for (std::size_t i = 0; i < nx; ++i) {
+      const double rad = st.box[i].rad();
+      if (rad > 0.0 && std::isfinite(rad))
+        w += std::fabs(st.a[i * S + c]) * st.symbols[c].mag() / rad;
+    }
+    if (!std::isfinite(w)) continue;
+    if (const long k = component(c); k >= 0) {
+      piece.share[static_cast<std::size_t>(k)] += w;
+    } else if (st.symbol_param[c] == SetState::kProductSymbol) {
+      for (const int id : st.symbol_factors[c]) {
+        const long d = by_id(id);
+        const long k = d >= 0 ? component(static_cast<std::size_t>(d)) : -1;
+        if (k >= 0) piece.share[static_cast<std::size_t>(k)] += 0.5 * w;
+      }
+    }
+  }
+}
+
+/// The component to cut: the largest share of the width where the tube stopped (by_share), or
+/// the parameter of largest relative width / initial-state component of largest width relative
+/// to the whole state box's; whole.size() if the piece is a point.
+std::size_t cut_component(const Piece& piece, const std::vector<Interval>& whole, std::size_t np,
+                          bool by_share) {
+  std::size_t j = whole.size();
+  double best = 0.0;
+  if (by_share) {
+    for (std::size_t k = 0; k < piece.p.size(); ++k)
+      if (piece.share[k] > best && piece.p[k].width() > 0.0) best = piece.share[k], j = k;
+    if (j < whole.size()) return j;
+  }
+  for (std::size_t k = 0; k < piece.p.size(); ++k) {
+    const double scale = k < np ? piece.p[k].mag() : std::max(1e-3, whole[k].width() * 8.0);
+    const double rel = piece.p[k].width() / std::max(1e-300, scale);
+    if (rel > best) best = rel, j = k;
+  }
+  return best > 1e-9 ? j : whole.size();
+}
+
 }  // namespace
 
 std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector<Interval>& params,
@@ -56,7 +146,9 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
   if (o.counted >= static_cast<int>(problem.measured.size()))
     throw std::invalid_argument("expected the counted component among the measured ones");
   const int state = problem.measured[static_cast<std::size_t>(o.counted)];
-  ValidatedIntegrator integ(*problem.model, o.integrator);
+  tbb::enumerable_thread_specific<std::unique_ptr<ValidatedIntegrator>> integrators(
+      [&] { return std::make_unique<ValidatedIntegrator>(*problem.model, o.integrator); });
+  ValidatedIntegrator& integ = *integrators.local();
   std::vector<CoverageResult> results;
   for (const OeSeries& s : problem.series) {
     const auto start = std::chrono::steady_clock::now();
@@ -93,67 +185,61 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       }
       r.t_reached = r.t_end;
     } else {
-      // Pieces of the parameter box; a failing piece is bisected along its relatively widest
-      // parameter until every piece reaches the end or the budget is spent.
-      // A piece is a parameter box and an initial-state box: the pieces cover both.
-      struct Piece {
-        std::vector<Interval> p;  // parameters, then the initial state
-        int reached = 0;
-        std::vector<Interval> tube;
-      };
+      // Pieces of the parameter and initial-state box (they cover it). Each round cuts the
+      // pieces that stopped first (as many as there are workers for their halves) and runs
+      // the halves, until every piece reaches the end or the budget is spent.
       const std::size_t np = params.size();
       std::vector<Interval> whole = params;
       whole.insert(whole.end(), s.states.front().begin(), s.states.front().end());
-      std::deque<std::vector<Interval>> todo{whole};
-      std::vector<Piece> done;
-      int reached_all = n - 1;
-      while (!todo.empty()) {
-        Piece piece{todo.front(), 0,
-                    std::vector<Interval>(static_cast<std::size_t>(n), Interval::empty())};
-        todo.pop_front();
-        const std::vector<Interval> pp(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
-        const std::vector<Interval> y0(piece.p.begin() + static_cast<long>(np), piece.p.end());
-        piece.reached = run_tube(integ, s, pp, 0, n - 1, state, piece.tube, &y0);
+      std::vector<Piece> pieces(1);
+      pieces[0].p = whole;
+      pieces[0].tube.assign(static_cast<std::size_t>(n), Interval::empty());
+      std::vector<std::size_t> pending{0};
+      const int workers = std::max(1, tbb::this_task_arena::max_concurrency());
+      while (true) {
+        tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t k) {
+          run_piece(*integrators.local(), s, np, state, pieces[pending[k]]);
+        });
+        pending.clear();
         const double elapsed =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const bool can_split = static_cast<int>(done.size() + todo.size()) + 2 <= o.max_pieces &&
-                               elapsed < o.max_seconds;
-        // Cut the parameter of largest relative width, or the initial-state component of
-        // largest width relative to the whole state box's (speeds and angles alike).
-        std::size_t j = 0;
-        double widest = 0.0;
-        for (std::size_t k = 0; k < piece.p.size(); ++k) {
-          const double scale = k < np ? piece.p[k].mag() : std::max(1e-3, whole[k].width() * 8.0);
-          const double rel = piece.p[k].width() / std::max(1e-300, scale);
-          if (rel > widest) widest = rel, j = k;
+        std::vector<std::size_t> stopped;
+        for (std::size_t k = 0; k < pieces.size(); ++k)
+          if (pieces[k].reached < n - 1) stopped.push_back(k);
+        std::stable_sort(stopped.begin(), stopped.end(), [&](std::size_t a, std::size_t b) {
+          return pieces[a].reached < pieces[b].reached;
+        });
+        const int room = o.max_pieces - static_cast<int>(pieces.size());
+        const int cuts =
+            std::min({static_cast<int>(stopped.size()), room, std::max(1, workers / 2)});
+        if (elapsed >= o.max_seconds || cuts <= 0) break;
+        for (int c = 0; c < cuts; ++c) {
+          const std::size_t k = stopped[static_cast<std::size_t>(c)];
+          const std::size_t j = cut_component(pieces[k], whole, np, o.cut_by_share);
+          if (j == whole.size()) continue;  // a point: nothing to cut
+          auto [lo, hi] = pieces[k].p[j].bisect();
+          Piece b = pieces[k];  // both halves start from the parent's tube (see run_piece)
+          pieces[k].p[j] = lo;
+          b.p[j] = hi;
+          pieces.push_back(std::move(b));
+          pending.push_back(k);
+          pending.push_back(pieces.size() - 1);
         }
-        if (piece.reached < n - 1 && can_split && widest > 1e-9) {
-          auto [lo, hi] = piece.p[j].bisect();
-          std::vector<Interval> a = piece.p, b = piece.p;
-          a[j] = lo;
-          b[j] = hi;
-          todo.push_back(a);
-          todo.push_back(b);
-          continue;
-        }
-        done.push_back(std::move(piece));
+        if (pending.empty()) break;
       }
-      for (const auto& piece : done) reached_all = std::min(reached_all, piece.reached);
-      r.pieces = static_cast<int>(done.size());
+      int reached_all = n - 1;
+      for (const auto& piece : pieces) reached_all = std::min(reached_all, piece.reached);
+      r.pieces = static_cast<int>(pieces.size());
       for (int i = 1; i <= reached_all; ++i) {
         Interval u = Interval::empty();
-        for (const auto& piece : done) {
+        bool met = false;  // covered when some piece's box meets the reading
+        for (const auto& piece : pieces) {
           const Interval& b = piece.tube[static_cast<std::size_t>(i)];
           u = u.is_empty() ? b : hull(u, b);
+          met |= !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
         }
         r.tube[static_cast<std::size_t>(i)] = u;
         counted[static_cast<std::size_t>(i)] = true;
-        // Covered when some piece's box meets the reading.
-        bool met = false;
-        for (const auto& piece : done)
-          met |= !intersect(piece.tube[static_cast<std::size_t>(i)],
-                            r.reading[static_cast<std::size_t>(i)])
-                      .is_empty();
         r.n_q += met ? 1 : 0;
       }
       r.n_t = reached_all;

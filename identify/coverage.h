@@ -7,10 +7,12 @@
 //   N_t = samples whose time the tube reached, N_q = those whose reading interval meets the
 //   tube's box of the measured component; coverage = N_q / N_t (100 % for a sound tube of a
 //   model that generated the data).
-// Paper mode: one tube over the whole recording; where it cannot be validated, the parameter
-// box is bisected and the pieces' tubes are joined (a sample is covered if some piece covers
-// it; the joint tube reaches as far as its shortest piece). Horizon mode: a tube of length H
-// restarted from the measured state box every H seconds (the premise of the NMPC).
+// Paper mode: one tube over the whole recording; where it cannot be validated, the parameter and
+// initial-state box is bisected and the pieces' tubes are joined (a sample is covered if some
+// piece covers it; the joint tube reaches as far as its shortest piece, so the pieces that stop
+// first are cut next, along the component with the largest share of their width; the halves run
+// in parallel). Horizon mode: a tube of length H restarted from the measured state box every H
+// seconds (the premise of the NMPC).
 
 #include <string>
 #include <vector>
@@ -25,10 +27,15 @@ struct CoverageOptions {
   double horizon = 0.0;
   /// The component whose coverage is counted (an index into OeProblem::measured).
   int counted = 1;
-  /// Paper mode: at most this many parameter pieces, and no more splitting after this many
-  /// seconds (pieces already queued still run: the union must cover the whole box).
+  /// Paper mode: at most this many pieces, and no more cuts after this many seconds (the halves
+  /// of the last round still run: the union must cover the whole box).
   int max_pieces = 32;
   double max_seconds = 60.0;
+  /// Paper mode: cut a piece along the component (parameter or initial state) with the largest
+  /// share of its set's width where its tube stopped (sum over states of |sensitivity| x radius
+  /// / the state's radius), instead of the relatively widest. The paper's box released at rest
+  /// in scenario (a), 32 pieces: to 0.298 s instead of 0.224 s.
+  bool cut_by_share = true;
   ValidatedIntegratorOptions integrator = default_integrator();
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
   /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of

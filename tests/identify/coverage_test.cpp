@@ -9,12 +9,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include <gtest/gtest.h>
 
 #include "filters/derivative_pipeline.h"
 #include "filters/synthetic_plant.h"
 #include "model/parameter_set.h"
+#include "model/point_integrator.h"
 
 namespace vnmpc {
 namespace {
@@ -103,6 +105,65 @@ TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
     EXPECT_EQ(c.n_q, c.n_t);
     EXPECT_GE(c.n_t, c.samples * 99 / 100);
   }
+}
+
+// Paper mode over the paper's whole box, released at rest in the first 0.6 s of scenario (a): the
+// joint tube of the pieces holds every trajectory sampled from the box (corners and random
+// points), and cutting each piece where its width is carries the union further than cutting the
+// relatively widest parameter with the same number of pieces.
+TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthIs) {
+  SyntheticRecording r = ideal_recording("a");
+  Recording& rec = r.recording;
+  std::size_t keep = 0;
+  while (keep < rec.t.size() && rec.t[keep] <= 0.6) ++keep;
+  rec.t.resize(keep);
+  rec.y1.resize(keep);
+  rec.y3.resize(keep);
+  rec.input.resize(keep);
+  const OeProblem problem = from_rest(r);
+  const std::vector<Interval> box = paper_parameters().values;
+  CoverageOptions o;
+  o.max_pieces = 8;
+  // Fewer symbols than coverage's default, to keep the test short (the reach is much the same).
+  o.integrator.max_input_symbols = 16;
+  o.integrator.remainder_symbol_steps = 8;
+  const CoverageResult share = coverage(problem, box, o).front();
+  o.cut_by_share = false;
+  const CoverageResult widest = coverage(problem, box, o).front();
+  std::printf(
+      "[coverage] paper's box from rest, 8 pieces: cut by share to %.3f s (%.1f s), by relative "
+      "width to %.3f s (%.1f s)\n",
+      share.t_reached, share.seconds, widest.t_reached, widest.seconds);
+  EXPECT_EQ(share.pieces, 8);
+  EXPECT_GT(share.t_reached, widest.t_reached + 0.01);  // measured: 0.238 against 0.216 s
+
+  const OeSeries& s = problem.series.front();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int checked = 0, escaped = 0;
+  for (int k = 0; k < 160; ++k) {
+    std::vector<double> p;
+    for (std::size_t j = 0; j < box.size(); ++j) {
+      const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
+      p.push_back(box[j].lo() + f * box[j].width());
+    }
+    const auto& y0 = s.states.front();
+    std::vector<double> y{y0[0].lo() + u01(rng) * y0[0].width(), 0.0,
+                          y0[2].lo() + u01(rng) * y0[2].width(), 0.0};
+    for (std::size_t i = 1; i < s.t.size() && s.t[i] <= share.t_reached; ++i) {
+      PiecewiseConstantInput in;
+      in.dt = 1.0;
+      in.values.emplace_back();
+      for (const Interval& x : s.inputs[i - 1]) in.values.back().push_back(x.mid());
+      y = simulate_point(*problem.model, y, p, in, {s.t[i] - s.t[i - 1]}).front();
+      ++checked;
+      escaped += share.tube[i].contains(y[2]) ? 0 : 1;
+    }
+  }
+  std::printf("[coverage] %d sampled states checked against the joint tube, %d outside\n", checked,
+              escaped);
+  EXPECT_GT(checked, 10000);
+  EXPECT_EQ(escaped, 0);
 }
 
 }  // namespace
