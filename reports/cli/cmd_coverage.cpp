@@ -173,12 +173,20 @@ Subcommand add_coverage(CLI::App& root) {
                   "0,0,-1.7453:-1.7443,0), intersected with the first readings; default: from the "
                   "first filtered sample, speeds from the filters' bounds");
   app->add_option("--max-pieces", o->coverage.max_pieces,
-                  "One tube: at most this many parameter pieces")
+                  "One tube: at most this many pieces of the parameter and initial boxes (the "
+                  "pieces whose tubes stop first are cut next, their halves run in parallel)")
       ->capture_default_str();
   app->add_option("--max-seconds", o->coverage.max_seconds,
-                  "One tube: no more splitting after this many seconds per recording (the pieces "
-                  "already queued still run, so a run can take up to about twice this)")
+                  "One tube: no more cuts after this many seconds per recording (the halves of the "
+                  "last cuts still run)")
       ->capture_default_str();
+  app->add_option_function<std::string>(
+         "--cut", [o](const std::string& v) { o->coverage.cut_by_share = v == "share"; },
+         "One tube: cut a piece along the parameter or initial-state component with the largest "
+         "share of its width where its tube stopped, or the relatively widest (the paper's box "
+         "released at rest in scenario (a), 32 pieces: 0.298 s against 0.224 s)")
+      ->check(CLI::IsMember({"share", "widest"}))
+      ->default_str("share");
   // The integrator's settings, with coverage's defaults (64 remainder steps, 64 input symbols).
   add_integrator_options(*app, o->coverage.integrator);
   return {app, [o] { return run_coverage(*o); }};

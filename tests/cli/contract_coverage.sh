@@ -17,3 +17,10 @@ expect 2 "coverage bad integrator option" -- "$vnmpc" coverage --params paper "$
 expect_one_line "coverage bad integrator option"
 expect 2 "coverage bad fold" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --fold newest
 expect_one_line "coverage bad fold"
+expect 2 "coverage bad cut" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --cut sideways
+expect_one_line "coverage bad cut"
+# Two pieces cut by share and by relative width: both sound, so 100 % of what they reach.
+for cut in share widest; do
+  expect 0 "coverage cut $cut" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 2 --cut "$cut" --json
+  grep -q '"coverage_percent": 100' "$tmp/out" && grep -q '"pieces": 2' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --cut $cut"; sed 's/^/    /' "$tmp/out" | head -20; }
+done
