@@ -38,6 +38,16 @@ std::vector<Interval> point(const std::vector<double>& p) {
   return out;
 }
 
+// Drops the samples after t_end (s), to keep a test short.
+void keep_first_seconds(Recording& rec, double t_end) {
+  std::size_t keep = 0;
+  while (keep < rec.t.size() && rec.t[keep] <= t_end) ++keep;
+  rec.t.resize(keep);
+  rec.y1.resize(keep);
+  rec.y3.resize(keep);
+  rec.input.resize(keep);
+}
+
 // Released at rest: the angles within a count of the true start, the speeds 0.
 OeProblem from_rest(const SyntheticRecording& r) {
   const auto& y = r.truth.states.front();
@@ -78,13 +88,7 @@ TEST(Coverage, TheTrueModelsTubeCoversEverySampleOfTheWholeRecording) {
 TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
   SyntheticRecording r = ideal_recording("c");
   // Its first 2.5 s (1 s left once the filters' edges are dropped), to keep the test short.
-  Recording& rec = r.recording;
-  std::size_t keep = 0;
-  while (keep < rec.t.size() && rec.t[keep] <= 2.5) ++keep;
-  rec.t.resize(keep);
-  rec.y1.resize(keep);
-  rec.y3.resize(keep);
-  rec.input.resize(keep);
+  keep_first_seconds(r.recording, 2.5);
   const DerivativeEstimate est = estimate_derivatives(r.recording);
   const OeProblem problem = pendulum_oe_problem({&r.recording}, {&est}, {0.0, 0.0});
   CoverageOptions o;
@@ -95,16 +99,13 @@ TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
   for (std::size_t j = 0; j < paper.size(); ++j)
     box.emplace_back(r.truth.params[j] - 0.02 * paper[j].rad(),
                      r.truth.params[j] + 0.02 * paper[j].rad());
-  {
-    const std::vector<Interval>& params = box;
-    const CoverageResult c = coverage(problem, params, o).front();
-    std::printf(
-        "[coverage] scenario c, horizon 0.16 s, 2 %% box: %ld of %ld covered, %ld of %ld "
-        "samples reached, %d of %d restarts cut short\n",
-        c.n_q, c.n_t, c.n_t, c.samples, c.failed_restarts, c.restarts);
-    EXPECT_EQ(c.n_q, c.n_t);
-    EXPECT_GE(c.n_t, c.samples * 99 / 100);
-  }
+  const CoverageResult c = coverage(problem, box, o).front();
+  std::printf(
+      "[coverage] scenario c, horizon 0.16 s, 2 %% box: %ld of %ld covered, %ld of %ld samples "
+      "reached, %d of %d restarts cut short\n",
+      c.n_q, c.n_t, c.n_t, c.samples, c.failed_restarts, c.restarts);
+  EXPECT_EQ(c.n_q, c.n_t);
+  EXPECT_GE(c.n_t, c.samples * 99 / 100);
 }
 
 // Paper mode over the paper's whole box, released at rest in the first 0.6 s of scenario (a): the
@@ -113,13 +114,7 @@ TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
 // relatively widest parameter with the same number of pieces.
 TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthIs) {
   SyntheticRecording r = ideal_recording("a");
-  Recording& rec = r.recording;
-  std::size_t keep = 0;
-  while (keep < rec.t.size() && rec.t[keep] <= 0.6) ++keep;
-  rec.t.resize(keep);
-  rec.y1.resize(keep);
-  rec.y3.resize(keep);
-  rec.input.resize(keep);
+  keep_first_seconds(r.recording, 0.6);
   const OeProblem problem = from_rest(r);
   const std::vector<Interval> box = paper_parameters().values;
   CoverageOptions o;
