@@ -5,6 +5,7 @@ add_library(vnmpc_identify STATIC
   polytope_hull.cpp
   lsmi.cpp
   output_error.cpp
+  integral_rows.cpp
   coverage.cpp
 )
 add_library(vnmpc::identify ALIAS vnmpc_identify)

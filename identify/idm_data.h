@@ -31,6 +31,9 @@ struct IdmRow {
   int sample = 0;      ///< index in the filtered data
   std::string source;  ///< recording, for messages
   double t = 0.0;
+  /// An integrated row (identify/integral_rows.h): no measurement-box centre, so least squares
+  /// skips it.
+  bool integrated = false;
 };
 
 struct IdmData {

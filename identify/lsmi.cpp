@@ -38,6 +38,7 @@ LsmiResult lsmi_pendulum(const IdmData& data, const LsmiOptions& options) {
   std::vector<double> x(7, 1.0);
   ceres::Problem problem;
   for (const IdmRow& row : data.rows) {
+    if (row.integrated) continue;
     auto* cost = new ceres::AutoDiffCostFunction<IdmCost, 1, 7>(
         new IdmCost{row.center, row.equation, scale});
     problem.AddResidualBlock(cost, nullptr, x.data());  // the problem owns the cost

@@ -1,0 +1,246 @@
+#include "identify/integral_rows.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "identify/output_error.h"
+
+namespace vnmpc {
+
+std::string IntegralRowOptions::validate() const {
+  for (double w : windows)
+    if (!(w > 0.0) || !std::isfinite(w)) return "integral windows: expected lengths > 0 (s)";
+  if (!(stride > 0.0) || !std::isfinite(stride)) return "integral stride: expected > 0";
+  if (!(margin >= 1.0) || !std::isfinite(margin)) return "integral margin: expected >= 1";
+  if (!(allowance_margin >= 1.0) || !std::isfinite(allowance_margin))
+    return "integral allowance margin: expected >= 1";
+  return {};
+}
+
+namespace {
+
+// Bounds between samples, from the filtered bounds at the samples (see the header).
+struct MotionBounds {
+  double d1 = 0.0, d2 = 0.0;  // |dq1|, |dq2|
+  double a1 = 0.0, a2 = 0.0;  // |ddq1|, |ddq2|
+  double j1 = 0.0, j2 = 0.0;  // |dddq1|, |dddq2|
+};
+
+MotionBounds motion_bounds(const DerivativeEstimate& est, double margin) {
+  MotionBounds b;
+  for (std::size_t k = 0; k < est.t.size(); ++k) {
+    b.d1 = std::max(b.d1, est.y1.dq[k].mag());
+    b.d2 = std::max(b.d2, est.y3.dq[k].mag());
+    b.a1 = std::max(b.a1, est.y1.ddq[k].mag());
+    b.a2 = std::max(b.a2, est.y3.ddq[k].mag());
+  }
+  // Rounded up by the margin's own relative slack (these feed error terms, not coefficients).
+  const double m = margin * (1.0 + 1e-12);
+  b.d1 *= m, b.d2 *= m, b.a1 *= m, b.a2 *= m;
+  const double bernstein = 2.0 * 3.141592653589794 * est.cutoff_hz * (1.0 + 1e-12);
+  b.j1 = bernstein * b.a1;
+  b.j2 = bernstein * b.a2;
+  return b;
+}
+
+Interval plus_minus(double e) {
+  const Interval x = Interval(e) * Interval(1.0 + 1e-9);  // e itself was rounded to nearest
+  return Interval(-x.hi(), x.hi());
+}
+
+}  // namespace
+
+int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
+                                  const IntegralRowOptions& options, IdmData& data,
+                                  const IntegralAllowance& allowance) {
+  if (const std::string why = options.validate(); !why.empty())
+    throw std::invalid_argument("IntegralRowOptions: " + why);
+  if (options.windows.empty()) return 0;
+  if (!allowance.empty() && allowance.size() != options.windows.size())
+    throw std::invalid_argument("expected an allowance per integral window");
+  const OeProblem problem = pendulum_oe_problem({&rec}, {&est}, {0.0, 0.0});
+  const bool voltage = rec.meta.actuator == ActuatorKind::kVoltage;
+  const MotionBounds mb = motion_bounds(est, options.margin);
+  const double d1 = mb.d1, d2 = mb.d2, a1 = mb.a1, a2 = mb.a2;
+  // |g'| and |g''| of the integrands that need speeds: g1 = s c dq1^2, g2 = s dq1 dq2
+  // (|s|, |c| <= 1, |s c| <= 1/2; product rule, each factor's derivative bounded separately).
+  const double g1p = d2 * d1 * d1 + d1 * a1;
+  const double g1pp =
+      2.0 * d2 * d2 * d1 * d1 + 0.5 * a2 * d1 * d1 + 4.0 * d2 * d1 * a1 + a1 * a1 + d1 * mb.j1;
+  const double g2p = d2 * d2 * d1 + a1 * d2 + d1 * a2;
+  const double g2pp = d2 * d2 * d2 * d1 + d2 * d2 * d1 + a2 * d1 + 2.0 * d2 * (a1 * d2 + d1 * a2) +
+                      mb.j1 * d2 + 2.0 * a1 * a2 + d1 * mb.j2;
+  const Interval zero(0.0), half(0.5);
+  int added = 0;
+  for (const OeSeries& s : problem.series) {
+    const std::size_t n = s.t.size();
+    if (n < 3) continue;
+    // Per sample: functions of the pendulum angle on its reading, and the integrands that need
+    // the filters' speeds.
+    std::vector<Interval> sn(n), cs(n), sn2(n), g1(n), g2(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Interval q2 = s.readings[i][1];
+      sn[i] = sin(q2);
+      cs[i] = cos(q2);
+      sn2[i] = sqr(sn[i]);
+      const auto& x = s.states[i];
+      const Interval sx = sin(x[2]);
+      g1[i] = sx * cos(x[2]) * sqr(x[1]);
+      g2[i] = sx * x[1] * x[3];
+    }
+    const double h_mean = (s.t.back() - s.t.front()) / static_cast<double>(n - 1);
+    for (std::size_t w = 0; w < options.windows.size(); ++w) {
+      const double length = options.windows[w];
+      const std::size_t k =
+          std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.5 * length / h_mean)));
+      const std::size_t step = std::max<std::size_t>(
+          1, static_cast<std::size_t>(std::llround(options.stride * 2.0 * k)));
+      for (std::size_t a = 0; a + 2 * k < n; a += step) {
+        const std::size_t m = a + k, b = a + 2 * k;
+        const Interval t_l = Interval(s.t[m]) - Interval(s.t[a]);
+        const Interval t_r = Interval(s.t[b]) - Interval(s.t[m]);
+        const Interval inv_l = Interval(1.0) / t_l, inv_r = Interval(1.0) / t_r;
+        auto period = [&](std::size_t i) { return Interval(s.t[i + 1]) - Interval(s.t[i]); };
+        auto omega = [&](std::size_t i) { return i < m ? -inv_l : inv_r; };  // -K' on period i
+        auto kernel = [&](std::size_t i) {
+          return i <= m ? (Interval(s.t[i]) - Interval(s.t[a])) * inv_l
+                        : (Interval(s.t[b]) - Interval(s.t[i])) * inv_r;
+        };
+        double sum_h3 = 0.0;
+        for (std::size_t i = a; i < b; ++i) {
+          const double h = period(i).hi();
+          sum_h3 += h * h * h;
+        }
+        sum_h3 *= 1.0 + 1e-12;
+        const double tau_min = std::min(t_l.lo(), t_r.lo());
+        // D2[x], each reading once.
+        auto second_difference = [&](const Interval& xa, const Interval& xm, const Interval& xb) {
+          return xb * inv_r - xm * (inv_r + inv_l) + xa * inv_l;
+        };
+        // F[x] = sum over periods of -K' h (x_i + x_i+1) / 2, gathered per sample; plus the
+        // trapezoid's error h^3/12 max|x''| per period, times max|K'|.
+        auto weighted_integral = [&](int joint, double accel) {
+          Interval acc(0.0);
+          for (std::size_t i = a; i <= b; ++i) {
+            Interval w(0.0);
+            if (i > a) w += omega(i - 1) * period(i - 1) * half;
+            if (i < b) w += omega(i) * period(i) * half;
+            acc += w * s.readings[i][static_cast<std::size_t>(joint)];
+          }
+          return acc + plus_minus(sum_h3 / 12.0 * accel / tau_min);
+        };
+        // int K g by the trapezoid, plus h^3/12 max|(K g)''| <= h^3/12 (2 |g'| / tau + |g''|).
+        auto kernel_integral = [&](const std::vector<Interval>& g, double gp, double gpp) {
+          Interval acc(0.0);
+          for (std::size_t i = a; i < b; ++i)
+            acc += period(i) * half * (kernel(i) * g[i] + kernel(i + 1) * g[i + 1]);
+          return acc + plus_minus(sum_h3 / 12.0 * (2.0 * gp / tau_min + gpp));
+        };
+        // S[f]: sum of -K' (f_i + f_i+1) / 2 (q1_i+1 - q1_i) over the periods, with each
+        // reading of q1 split into its midpoint and its error e_i, the errors gathered per
+        // sample (sum fb_i (e_i+1 - e_i) = sum e_i (fb_i-1 - fb_i)); plus the rule's error per
+        // period, h^3 (|f''| |dq1| / 8 + |f'| |ddq1| / 12), times max|K'|.
+        auto stieltjes = [&](const std::vector<Interval>& f, double fp, double fpp) {
+          std::vector<Interval> fb(b - a);
+          for (std::size_t i = a; i < b; ++i) fb[i - a] = omega(i) * (f[i] + f[i + 1]) * half;
+          Interval acc(0.0);
+          for (std::size_t i = a; i < b; ++i)
+            acc += fb[i - a] *
+                   (Interval(s.readings[i + 1][0].mid()) - Interval(s.readings[i][0].mid()));
+          for (std::size_t i = a; i <= b; ++i) {
+            const Interval e = s.readings[i][0] - Interval(s.readings[i][0].mid());
+            const Interval c = (i > a ? fb[i - 1 - a] : zero) - (i < b ? fb[i - a] : zero);
+            acc += e * c;
+          }
+          return acc + plus_minus(sum_h3 * (fpp * d1 / 8.0 + fp * a1 / 12.0) / tau_min);
+        };
+        // int K over the window (exact for the tent: (tL + tR) / 2) and int K u for the held
+        // inputs (K is linear on each period, the input constant).
+        Interval k_int(0.0), input(0.0);
+        for (std::size_t i = a; i < b; ++i) {
+          const Interval ki = period(i) * half * (kernel(i) + kernel(i + 1));
+          k_int += ki;
+          input += ki * s.inputs[i][0];
+        }
+        const Interval f1 = weighted_integral(0, a1);  // int K dq1
+        // The arm's torque integral: the held torque, or kt / Rm (int K V - km int K dq1).
+        Interval torque = input;
+        if (voltage) {
+          const Interval kt(rec.meta.kt), km(rec.meta.km), rm(rec.meta.rm);
+          torque = kt / rm * (input - km * f1);
+        }
+        IdmRow arm;
+        arm.a.assign(7, zero);
+        arm.a[0] = stieltjes(sn2, d2, 2.0 * d2 * d2 + a2);  // mu1: S[s^2]
+        arm.a[1] = second_difference(s.readings[a][0], s.readings[m][0], s.readings[b][0]);
+        arm.a[2] = second_difference(sn[a], sn[m], sn[b]);  // mu3: D2[sin q2]
+        arm.a[5] = f1;                                      // fv1
+        arm.b = -torque;
+        arm.equation = 0;
+        IdmRow pend;
+        pend.a.assign(7, zero);
+        pend.a[0] = -kernel_integral(g1, g1p, g1pp);
+        pend.a[2] = stieltjes(cs, d2, d2 * d2 + a2) + kernel_integral(g2, g2p, g2pp);
+        pend.a[3] = second_difference(s.readings[a][1], s.readings[m][1], s.readings[b][1]);
+        pend.a[4] = kernel_integral(sn, d2, d2 * d2 + a2);
+        pend.a[6] = weighted_integral(1, a2);
+        pend.b = zero;
+        pend.equation = 1;
+        for (IdmRow* row : {&arm, &pend}) {
+          if (!allowance.empty())
+            row->b += plus_minus(allowance[w][static_cast<std::size_t>(row->equation)]) * k_int;
+          // Divided by int K: the disturbance torque's integral, |int K w| <= eps int K, becomes
+          // the allowance eps of an IDM row.
+          for (auto& x : row->a) x = x / k_int;
+          row->b = row->b / k_int;
+          for (const auto& x : row->a) row->a_center.push_back(Interval(x.mid()));
+          row->b_center = Interval(row->b.mid());
+          row->integrated = true;
+          row->sample = static_cast<int>(m);  // in its run of samples; t names it
+          row->source = s.source;
+          row->t = s.t[m];
+          data.rows.push_back(std::move(*row));
+          ++added;
+        }
+      }
+    }
+  }
+  return added;
+}
+
+IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
+                                          const std::vector<const DerivativeEstimate*>& ests,
+                                          const IntegralRowOptions& options, const ParamBox& prior,
+                                          IntegralAllowance* centres) {
+  if (recordings.size() != ests.size())
+    throw std::invalid_argument("expected one estimate per recording");
+  IntegralAllowance out, found;
+  const double margin = options.allowance_margin;
+  for (double length : options.windows) {
+    IntegralRowOptions one = options;
+    one.windows = {length};
+    IdmData thin;
+    for (std::size_t r = 0; r < recordings.size(); ++r)
+      append_pendulum_integral_rows(*recordings[r], *ests[r], one, thin);
+    std::array<double, 2> e{0.0, 0.0};
+    if (!thin.rows.empty()) {
+      for (auto& row : thin.rows) {
+        row.a = row.a_center;
+        row.b = row.b_center;
+      }
+      // The pendulum's rows are homogeneous in p (no input), so their centres alone are met by
+      // p = 0 whatever the data: the pendulum's allowance is taken with the arm's rows (which
+      // fix the scale through mu3) held near their own smallest allowance (5 % above it, the
+      // bisection's tolerance being 1 %); with the arm's margin on, p near 0 can meet both.
+      e[0] = minimal_model_error(thin, prior, 0, {1.0, 1.0});
+      e[1] = minimal_model_error(thin, prior, 1, {e[0] * 1.05, 1.0});
+    }
+    found.push_back(e);
+    out.push_back({e[0] * margin, e[1] * margin});
+  }
+  if (centres != nullptr) *centres = found;
+  return out;
+}
+
+}  // namespace vnmpc

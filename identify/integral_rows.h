@@ -1,0 +1,81 @@
+#pragma once
+// The pendulum's equations of motion integrated against a tent kernel: interval-linear rows in
+// the parameters whose coefficients come from the encoder angles themselves, not from the
+// filters' second derivatives.
+//
+// Each joint's equation is d/dt p_i = Q_i, with the momenta (model/furuta_pendulum.h)
+//     p1 = (mu2 + mu1 s^2) dq1 + mu3 c dq2,        p2 = mu3 c dq1 + mu4 dq2,
+//     Q1 = tau - fv1 dq1 (+ w1),                   Q2 = mu1 s c dq1^2 - mu3 s dq1 dq2
+//                                                       - mug s - fv2 dq2 (+ w2),
+// s = sin q2, c = cos q2. A tent K on [t_a, t_b], K(t_a) = K(t_b) = 0, K(t_m) = 1, slopes 1/tL
+// and -1/tR, gives by parts  int K Q = int K p' = (1/tR) int_m^b p - (1/tL) int_a^m p, and the
+// integrals of the momenta are angle differences (int dq1 = [q1], int c dq2 = [sin q2]) or
+// Stieltjes integrals of a function of q2 against q1 (int s^2 dq1, int c dq1). So
+//   arm:      mu2 D2[q1] + mu1 S[s^2] + mu3 D2[sin q2] + fv1 F[q1] - int K tau  in  eps1 int K
+//   pendulum: mu4 D2[q2] + mu3 (S[c] + int K s dq1 dq2) - mu1 int K s c dq1^2 + mug int K s
+//             + fv2 F[q2]                                                   in  eps2 int K
+// with D2[x] = (x_b - x_m) / tR - (x_m - x_a) / tL, F[x] = (1/tR) int_m^b x - (1/tL) int_a^m x,
+// S[f] = (1/tR) int_m^b f(q2) dq1 - (1/tL) int_a^m f(q2) dq1; each row is divided by int K, so
+// the model-error allowance eps_i (N·m, a bounded disturbance torque) is the one of the IDM
+// rows. One count of quantisation enters D2 as 4 counts / tau, where the IDM rows carry the
+// differentiator's gain on ddq: on a 1 kHz recording the rows of 0.1-0.8 s windows are what
+// brings the box below the paper's widths.
+//
+// Soundness. Every angle is the reading's interval (the true angle at the sample time lies in
+// it); the terms that need a speed (the two products in Q2) take the filters' bounds. Integrals
+// between samples use the trapezoid (and its Stieltjes analogue, written so that each reading
+// enters once) plus the rule's error, h^3/12 max|g''| per period. That error needs bounds of
+// the speeds, accelerations and jerks between samples: `margin` times the largest bound the
+// filters give at the samples for dq and ddq, and 2 pi cutoff times that for the jerk
+// (Bernstein's inequality for a motion band-limited below the cut-off: the filters' own
+// assumption). The error terms are small (1e-3 of the coefficients on the bundled data); the
+// assumption is the filters' band assumption, no new one.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/recording.h"
+#include "identify/idm_data.h"
+#include "identify/sivia.h"
+
+namespace vnmpc {
+
+struct IntegralRowOptions {
+  /// Kernel lengths t_b - t_a (s); empty: no rows. Windows start every `stride` x length.
+  std::vector<double> windows{0.2, 0.4, 0.8};
+  double stride = 0.25;
+  /// Between samples |dq| and |ddq| stay below margin x the largest filtered bound.
+  double margin = 1.5;
+  /// The automatic allowance (integral_rows_allowance) is this times the centres' one.
+  double allowance_margin = 3.0;
+  std::string validate() const;
+};
+
+/// The integrated rows of one filtered recording (equation 0: arm, 1: pendulum), appended to
+/// `data` with `integrated = true` (least squares skips them). `allowance` (may be empty: none)
+/// holds per kernel length of `options.windows` the arm's and the pendulum's allowance (N·m):
+/// each row is widened by it on top of the LP's eps of its equation. Returns the number
+/// appended.
+using IntegralAllowance = std::vector<std::array<double, 2>>;
+int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
+                                  const IntegralRowOptions& options, IdmData& data,
+                                  const IntegralAllowance& allowance = {});
+
+/// The automatic model-error allowance of the integrated rows, per kernel length (N·m, arm and
+/// pendulum): the smallest allowance for which some parameter of `prior` satisfies the rows'
+/// centres (their coefficients at the midpoints of the readings and speed bounds), times
+/// `allowance_margin`. The rows' own intervals cannot see an unmodelled torque that a parameter
+/// bias explains as well (on the rich synthetic plant they need a tenth of what the truth
+/// needs); their centres can, up to the quantisation noise. Per length, because an unmodelled
+/// torque that changes sign (Coulomb friction, an input lag) averages out over long kernels,
+/// and the quantisation over short ones: one allowance for all would be the short kernels'
+/// noise. A heuristic like every automatic allowance: measured, not proved
+/// (docs/identification.md). `centres` (may be null) receives the centres' allowances.
+IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
+                                          const std::vector<const DerivativeEstimate*>& ests,
+                                          const IntegralRowOptions& options, const ParamBox& prior,
+                                          IntegralAllowance* centres = nullptr);
+
+}  // namespace vnmpc

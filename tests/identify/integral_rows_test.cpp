@@ -1,0 +1,163 @@
+// The integrated equations of motion (identify/integral_rows.h): every row holds at the true
+// parameters (ideal plants, four sampling rates, every scenario); claiming a finer encoder than
+// the one that made the data breaks that; on the rich plant the automatic allowance keeps the
+// truth; and the rows bring the hull below the paper's widths on the ideal plant.
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "filters/derivative_pipeline.h"
+#include "filters/synthetic_plant.h"
+#include "identify/idm_data.h"
+#include "identify/integral_rows.h"
+#include "identify/polytope_hull.h"
+#include "identify/sivia.h"
+#include "model/parameter_set.h"
+
+namespace vnmpc {
+namespace {
+
+SyntheticRecording make_recording(const std::string& scenario, std::uint64_t seed, bool ideal,
+                                  double fs) {
+  PlantOptions o;
+  o.seed = seed;
+  o.ideal = ideal;
+  o.fs_hz = fs;
+  return generate_recording(scenario, o);
+}
+
+// Largest distance of a row's residual at p from 0, per equation, with no allowance.
+std::array<double, 2> needed(const IdmData& data, const std::vector<double>& p) {
+  std::array<double, 2> worst{0.0, 0.0};
+  for (const auto& [d, row] : most_violated(data, p, {0.0, 0.0}, data.rows.size()))
+    worst[static_cast<std::size_t>(row->equation)] =
+        std::max(worst[static_cast<std::size_t>(row->equation)], d);
+  return worst;
+}
+
+ParamBox default_prior() {
+  ParamBox prior;
+  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  return prior;
+}
+
+TEST(IntegralRows, EveryRowHoldsAtTheTruthOnIdealPlantsFrom100HzTo2kHz) {
+  long rows = 0, broken = 0;
+  for (double fs : {100.0, 500.0, 1000.0, 2000.0}) {
+    for (std::uint64_t seed : {1, 2, 3}) {
+      const SyntheticRecording r = make_recording("identification", seed, true, fs);
+      const DerivativeEstimate est = estimate_derivatives(r.recording);
+      IdmData data;
+      const int n = append_pendulum_integral_rows(r.recording, est, {}, data);
+      ASSERT_GT(n, 100);
+      for (const auto& row : data.rows) ASSERT_TRUE(row.integrated);
+      const auto eps = needed(data, r.truth.params);
+      EXPECT_EQ(eps[0], 0.0) << fs << " Hz seed " << seed;
+      EXPECT_EQ(eps[1], 0.0) << fs << " Hz seed " << seed;
+      for (const auto& [d, row] : most_violated(data, r.truth.params, {0.0, 0.0}, data.rows.size()))
+        broken += d > 0.0 ? 1 : 0;
+      rows += n;
+    }
+  }
+  std::printf(
+      "[figure] integrated rows, ideal plant, 100 Hz-2 kHz, seeds 1-3: %ld rows, %ld "
+      "exclude the truth\n",
+      rows, broken);
+}
+
+TEST(IntegralRows, HoldOnTheFreeSwingScenariosAndFailWhenTheEncoderIsClaimedFiner) {
+  long rows = 0, held_broken = 0, broken = 0;
+  for (const std::string scenario : {"a", "b", "c", "d"}) {
+    SyntheticRecording r = make_recording(scenario, 1, true, 500.0);
+    IntegralRowOptions o;
+    o.windows = {0.1, 0.2, 0.4, 0.8};
+    {
+      const DerivativeEstimate est = estimate_derivatives(r.recording);
+      IdmData data;
+      rows += append_pendulum_integral_rows(r.recording, est, o, data);
+      const auto eps = needed(data, r.truth.params);
+      EXPECT_EQ(eps[0], 0.0) << scenario;
+      EXPECT_EQ(eps[1], 0.0) << scenario;
+      for (const auto& [d, row] : most_violated(data, r.truth.params, {0.0, 0.0}, data.rows.size()))
+        held_broken += d > 0.0 ? 1 : 0;
+    }
+    // The mutation: the same readings said to come from a 16x finer encoder, so each angle's
+    // interval is 16x too narrow. The rows are then wrong, and the truth must fail some.
+    r.recording.meta.encoder_cpr_y1 *= 16.0;
+    r.recording.meta.encoder_cpr_y3 *= 16.0;
+    const DerivativeEstimate est = estimate_derivatives(r.recording);
+    IdmData data;
+    append_pendulum_integral_rows(r.recording, est, o, data);
+    for (const auto& [d, row] : most_violated(data, r.truth.params, {0.0, 0.0}, data.rows.size()))
+      broken += d > 0.0 ? 1 : 0;
+  }
+  std::printf(
+      "[figure] integrated rows, scenarios a-d at 500 Hz: %ld rows, %ld exclude the "
+      "truth; with a 16x finer encoder claimed, %ld exclude it\n",
+      rows, held_broken, broken);
+  EXPECT_GT(broken, 10);
+}
+
+TEST(IntegralRows, RichPlantTruthInsideWithTheAutomaticAllowance) {
+  for (double fs : {500.0, 1000.0, 2000.0}) {
+    for (std::uint64_t seed : {1, 2, 3}) {
+      const SyntheticRecording r = make_recording("identification", seed, false, fs);
+      const DerivativeEstimate est = estimate_derivatives(r.recording);
+      const IntegralRowOptions o;
+      const ParamBox prior = default_prior();
+      IntegralAllowance centres;
+      const IntegralAllowance allowance =
+          integral_rows_allowance({&r.recording}, {&est}, o, prior, &centres);
+      ASSERT_EQ(allowance.size(), o.windows.size());
+      IdmData data;
+      append_pendulum_integral_rows(r.recording, est, o, data, allowance);
+      const auto eps = needed(data, r.truth.params);
+      EXPECT_EQ(eps[0], 0.0) << fs << " Hz seed " << seed;
+      EXPECT_EQ(eps[1], 0.0) << fs << " Hz seed " << seed;
+      // Without the allowance the rows refute the truth: Coulomb friction and the input lag
+      // are not in the model.
+      IdmData bare;
+      append_pendulum_integral_rows(r.recording, est, o, bare);
+      const auto bare_eps = needed(bare, r.truth.params);
+      EXPECT_GT(bare_eps[0], 0.0) << fs << " Hz seed " << seed;
+      std::printf(
+          "[figure] rich plant %g Hz seed %llu: arm allowance %.3g / %.3g / %.3g N*m "
+          "(%g / %g / %g s kernels); the truth needs %.3g without it\n",
+          fs, static_cast<unsigned long long>(seed), allowance[0][0], allowance[1][0],
+          allowance[2][0], o.windows[0], o.windows[1], o.windows[2], bare_eps[0]);
+    }
+  }
+}
+
+TEST(IntegralRows, BringTheIdealPlantsHullBelowThePapersWidths) {
+  const auto paper = paper_parameters().values;
+  for (std::uint64_t seed : {2, 3}) {
+    const SyntheticRecording r = make_recording("identification", seed, true, 1000.0);
+    const DerivativeEstimate est = estimate_derivatives(r.recording);
+    IdmData data;
+    append_pendulum_idm(r.recording, est, data);
+    const ParamBox prior = default_prior();
+    const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+    const IntegralRowOptions o;
+    const IntegralAllowance allowance = integral_rows_allowance({&r.recording}, {&est}, o, prior);
+    append_pendulum_integral_rows(r.recording, est, o, data, allowance);
+    const ParamBox both = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+    std::printf("[figure] 1 kHz ideal seed %llu, width / paper, IDM -> IDM + integrated:",
+                static_cast<unsigned long long>(seed));
+    for (std::size_t j = 0; j < both.size(); ++j) {
+      ASSERT_FALSE(both[j].is_empty());
+      EXPECT_TRUE(both[j].contains(r.truth.params[j])) << j;
+      EXPECT_LT(both[j].width(), paper[j].width()) << j;
+      EXPECT_LE(both[j].width(), idm[j].width()) << j;
+      std::printf(" %.3g->%.3g", idm[j].width() / paper[j].width(),
+                  both[j].width() / paper[j].width());
+    }
+    std::printf("\n");
+  }
+}
+
+}  // namespace
+}  // namespace vnmpc
