@@ -32,6 +32,38 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   r.lsmi = lsmi_pendulum(data);
   const LsmiResult& lsmi = r.lsmi;
   progress("identify: LSMI " + lsmi.report);
+  // The integrated equations of motion: rows from the angles themselves (after least squares,
+  // which fits the IDM rows' centres only).
+  // Their allowance: automatic (the centres' smallest one times a margin, on top of the IDM's
+  // automatic one), or none beyond a given --model-error (which every row then carries).
+  if (auto_error && !s.integral.windows.empty()) {
+    std::vector<const Recording*> rp;
+    std::vector<const DerivativeEstimate*> ep;
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      rp.push_back(&recs[i]);
+      ep.push_back(&ests[i]);
+    }
+    r.integral_allowance = integral_rows_allowance(rp, ep, s.integral, prior, &r.integral_centres);
+  }
+  for (std::size_t i = 0; i < recs.size(); ++i)
+    r.integral_rows +=
+        append_pendulum_integral_rows(recs[i], ests[i], s.integral, data, r.integral_allowance);
+  if (r.integral_rows > 0)
+    progress("identify: " + std::to_string(r.integral_rows) + " integrated rows (tent kernels of " +
+             [&] {
+               std::string w;
+               for (double x : s.integral.windows) w += (w.empty() ? "" : ", ") + fmt(x, 3);
+               return w;
+             }() +
+             " s)" + (r.integral_allowance.empty() ? std::string() : [&] {
+               std::string a = "; their allowance (auto, the centres' smallest times " +
+                               fmt(s.integral.allowance_margin, 3) + "), arm, pendulum:";
+               for (std::size_t w = 0; w < r.integral_allowance.size(); ++w)
+                 a += (w > 0 ? ";" : "") + std::string(" ") + fmt(s.integral.windows[w], 3) +
+                      " s " + fmt(r.integral_allowance[w][0], 3) + ", " +
+                      fmt(r.integral_allowance[w][1], 3);
+               return a + " N*m";
+             }()));
   // The model-error allowance: the smallest that makes the IDM rows consistent, per equation
   // (each with the other generous), times the margin.
   std::vector<double> needed{0.0, 0.0};
@@ -168,6 +200,36 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                        {"mode", auto_error ? "auto" : "given"},
                        {"smallest_consistent", needed},
                        {"margin", auto_error ? s.margin : 1.0}};
+  if (r.integral_rows > 0) {
+    nlohmann::json ij;
+    ij["rows"] = r.integral_rows;
+    ij["windows"] = s.integral.windows;
+    ij["mode"] = r.integral_allowance.empty() ? "given" : "auto";
+    if (!r.integral_allowance.empty()) {
+      ij["allowance"] = nlohmann::json::array();
+      ij["centres_smallest"] = nlohmann::json::array();
+      for (std::size_t w = 0; w < r.integral_allowance.size(); ++w) {
+        ij["allowance"].push_back({r.integral_allowance[w][0], r.integral_allowance[w][1]});
+        ij["centres_smallest"].push_back({r.integral_centres[w][0], r.integral_centres[w][1]});
+      }
+      ij["margin"] = s.integral.allowance_margin;
+    }
+    ij["note"] =
+        "equations of motion integrated against tent kernels of these lengths (s); allowance: "
+        "per kernel length, arm and pendulum (N*m), on top of eps";
+    sj["integral_rows"] = ij;
+  }
+  // The disturbance torques under which the box was identified, for the tubes that use it
+  // (coverage): the largest of the IDM's, output error's and the integrated rows' allowances.
+  std::vector<double> tube_error = oe_ran ? oe_error : s.model_error;
+  for (const auto& a : r.integral_allowance)
+    for (std::size_t e = 0; e < 2; ++e) tube_error[e] = std::max(tube_error[e], a[e]);
+  sj["disturbance_torque"] = {
+      {"arm", tube_error[0]},
+      {"pendulum", tube_error[1]},
+      {"note",
+       "N*m per joint: the largest allowance the box was identified under (IDM, output error, "
+       "integrated rows), for validated tubes of this box"}};
   if (oe_ran) {
     nlohmann::json oj;
     oj["status"] = to_string(oe_summary.status);
@@ -266,7 +328,31 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
      << (auto_error ? ", automatic: the smallest consistent allowance (" + fmt(needed[0], 3) +
                           ", " + fmt(needed[1], 3) + " N*m) times " + fmt(s.margin, 3)
                     : std::string(", given"))
-     << ".\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
+     << "."
+     << (r.integral_rows > 0
+             ? " Integrated equations of motion: " + std::to_string(r.integral_rows) +
+                   " rows, tent kernels of " +
+                   [&] {
+                     std::string w;
+                     for (double x : s.integral.windows) w += (w.empty() ? "" : ", ") + fmt(x, 3);
+                     return w;
+                   }() +
+                   " s" +
+                   (r.integral_allowance.empty()
+                        ? std::string(", the given model error")
+                        : ", automatic allowance (the centres' smallest times " +
+                              fmt(s.integral.allowance_margin, 3) + ") " +
+                              [&] {
+                                std::string a;
+                                for (std::size_t w = 0; w < r.integral_allowance.size(); ++w)
+                                  a += (w > 0 ? "; " : "") + fmt(r.integral_allowance[w][0], 3) +
+                                       ", " + fmt(r.integral_allowance[w][1], 3);
+                                return a;
+                              }() +
+                              " N*m (arm, pendulum)") +
+                   "."
+             : std::string())
+     << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
      << " boxes (" << summary.inside << " inside, " << summary.boundary << " boundary, "
      << summary.outside << " outside); " << data.rows.size() << " IDM rows; contractor "
      << s.contractor << ".\n"
@@ -311,6 +397,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   r.model_error = s.model_error;
   r.needed = needed;
   r.oe_error = oe_error;
+  r.tube_error = tube_error;
   r.sivia_json = sj;
   r.lsmi_json = lj;
   r.table1_md = md.str();

@@ -14,6 +14,7 @@
 #include "filters/derivative_pipeline.h"
 #include "filters/recording.h"
 #include "identify/idm_data.h"
+#include "identify/integral_rows.h"
 #include "identify/lsmi.h"
 #include "identify/output_error.h"
 #include "identify/polytope_hull.h"
@@ -29,6 +30,9 @@ struct IdentificationSettings {
   std::string contractor = "lp";
   SiviaOptions sivia;
   OutputErrorOptions oe;
+  /// The equations of motion integrated against tent kernels (identify/integral_rows.h), joined
+  /// to the IDM rows after least squares; no windows: none.
+  IntegralRowOptions integral;
 };
 
 struct IdentificationResult {
@@ -41,9 +45,15 @@ struct IdentificationResult {
   bool oe_ran = false;
   std::string oe_note;
   std::vector<double> model_error, needed, oe_error;
+  /// The disturbance torques for tubes of the box (N*m): the largest allowance it was
+  /// identified under (IDM, output error, integrated rows).
+  std::vector<double> tube_error;
   nlohmann::json sivia_json, lsmi_json;
   std::string table1_md, table1_csv;
   std::vector<std::pair<std::string, std::vector<unsigned char>>> figures;
+  int integral_rows = 0;  ///< integrated rows among data.rows
+  /// Their automatic allowance (N*m, arm and pendulum; empty: none) and the centres' smallest.
+  IntegralAllowance integral_allowance, integral_centres;
   double seconds = 0.0;
 };
 

@@ -129,7 +129,8 @@ std::vector<double> model_error_of(const std::string& params_spec, const std::st
       throw UsageError("--model-error: expected values >= 0 (N*m)");
     return e;
   }
-  // The disturbance torques identify used for output error, else its IDM allowance, else 0.
+  // The disturbance torques identify states for tubes of its box, else those of its output
+  // error, else its IDM allowance, else 0.
   if (params_spec == "paper") return {0.0, 0.0};
   std::ifstream in(params_spec);
   nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
@@ -140,6 +141,10 @@ std::vector<double> model_error_of(const std::string& params_spec, const std::st
       return {x["arm"].get<double>(), x["pendulum"].get<double>()};
     return {};
   };
+  if (j.contains("disturbance_torque")) {
+    auto v = pair_of(j["disturbance_torque"]);
+    if (!v.empty()) return v;
+  }
   if (j.contains("output_error") && j["output_error"].contains("disturbance_torque")) {
     auto v = pair_of(j["output_error"]["disturbance_torque"]);
     if (!v.empty()) return v;

@@ -286,8 +286,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     std::vector<double> error;
   };
   std::vector<Set> sets;
-  if (!id.hull.empty())
-    sets.push_back({"IA (ours)", id.hull, id.oe_ran ? id.oe_error : id.model_error});
+  if (!id.hull.empty()) sets.push_back({"IA (ours)", id.hull, id.tube_error});
   std::vector<Interval> lsmi;
   for (double v : id.lsmi.p) lsmi.push_back(Interval(v));
   sets.push_back({"LSMI", lsmi, {0.0, 0.0}});

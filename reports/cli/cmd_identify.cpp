@@ -46,6 +46,7 @@ struct IdentifyOptions {
   std::string contractor = "lp";
   SiviaOptions sivia;
   DerivativePipelineOptions pipeline;
+  std::string integral_windows = "0.2,0.4,0.8";
 };
 
 int run_identify(IdentifyOptions o) {
@@ -62,6 +63,12 @@ int run_identify(IdentifyOptions o) {
   }
   if (!(o.model_error_margin >= 1.0)) throw UsageError("--model-error-margin: expected >= 1");
   if (const std::string why = o.oe.validate(); !why.empty()) throw UsageError(why);
+  IntegralRowOptions integral;
+  integral.windows = o.integral_windows == "none"
+                         ? std::vector<double>{}
+                         : parse_numbers(o.integral_windows, "--integral-windows", 1, 16);
+  if (const std::string why = integral.validate(); !why.empty())
+    throw UsageError("--integral-windows: expected none or lengths > 0 (s), e.g. 0.2,0.4,0.8");
   if (o.contractor != "lp" && o.contractor != "rows") {
     throw UsageError("--contractor: expected lp or rows, got '" + o.contractor + "'");
   }
@@ -95,6 +102,7 @@ int run_identify(IdentifyOptions o) {
   settings.contractor = o.contractor;
   settings.sivia = o.sivia;
   settings.oe = o.oe;
+  settings.integral = integral;
   const IdentificationResult r =
       identify_pendulum(recs, ests, prior, settings, [](const std::string& line) { status(line); });
   nlohmann::json sj = r.sivia_json;
@@ -144,6 +152,10 @@ Subcommand add_identify(CLI::App& root) {
       ->capture_default_str();
   app->add_option("--oe-windows", o->oe.windows, "Output-error window lengths (s), in order")
       ->delimiter(',');
+  app->add_option("--integral-windows", o->integral_windows,
+                  "Tent-kernel lengths (s) of the integrated equations of motion, rows from the "
+                  "angles joined to the IDM rows, or none")
+      ->capture_default_str();
   app->add_option("--prior", o->prior,
                   "Prior parameter box (JSON or 'paper'); default [0, 10 x paper upper bounds]");
   app->add_option("--contractor", o->contractor,
