@@ -4,6 +4,11 @@ for f in sivia.json lsmi.json table1.md table1.csv paving_mu4_mug.png paving_fv1
   [ -s "$tmp/id/$f" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote $f"; }
 done
 grep -q '"status"' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json status"; }
+# The integrated rows and the disturbance torques the box was identified under are stated.
+grep -q '"integral_rows"' "$tmp/id/sivia.json" && grep -q '"disturbance_torque"' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json integral_rows / disturbance_torque"; }
+expect 2 "identify bad integral windows" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id7" --integral-windows 0.2,0
+expect_one_line "identify bad integral windows"
+[ ! -e "$tmp/id7" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for bad integral windows"; }
 # The identified box and point feed the validated simulation as they are (JSON numbers).
 # (A box that holds a singular mass matrix cannot be simulated: exit 1 with the reason; what
 # matters here is that the file is accepted, not refused as bad input.)
