@@ -250,9 +250,10 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
   std::string table = id.table1_md;
   table = table.substr(table.find('\n') + 1);
   md << "**Table 1.** Identified inertial and frictional parameters: our guaranteed enclosure "
-        "(output error on the angles intersected with the inverse dynamic model), the LSMI point, "
-        "and the paper's Table 1 box; width ratios against the exact IDM polytope hull and "
-        "against the paper.\n"
+        "(the inverse dynamic model's rows with the equations of motion integrated against tent "
+        "kernels on the encoder angles, intersected with output error on the angles), the LSMI "
+        "point, and the paper's Table 1 box; width ratios against the exact polytope hull of "
+        "those rows and against the paper.\n"
      << table;
   if (!d.truth.empty()) {
     std::vector<std::vector<std::string>> rows;
