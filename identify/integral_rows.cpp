@@ -49,28 +49,43 @@ Interval plus_minus(double e) {
   return Interval(-x.hi(), x.hi());
 }
 
-}  // namespace
+// The estimate's position of a series' first sample (the same samples, in order), or npos.
+std::size_t aligned_start(const OeSeries& s, const DerivativeEstimate& est) {
+  const std::size_t n = s.t.size();
+  const auto first = std::lower_bound(est.t.begin(), est.t.end(), s.t.front());
+  const auto k0 = static_cast<std::size_t>(first - est.t.begin());
+  if (k0 + n <= est.t.size() && est.t[k0] == s.t.front() && est.t[k0 + n - 1] == s.t.back())
+    return k0;
+  return std::string::npos;
+}
 
-int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
-                                  const IntegralRowOptions& options, IdmData& data,
-                                  const IntegralAllowance& allowance) {
+// The rows; with `filtered_centres`, every angle is the filtered estimate's midpoint and every
+// speed its bound's midpoint (thin: for the automatic allowance, whose centres then carry the
+// filters' smoothing instead of the readings' quantisation noise).
+int append_rows(const Recording& rec, const DerivativeEstimate& est,
+                const IntegralRowOptions& options, IdmData& data,
+                const IntegralAllowance& allowance, bool filtered_centres) {
   if (const std::string why = options.validate(); !why.empty())
     throw std::invalid_argument("IntegralRowOptions: " + why);
   if (options.windows.empty()) return 0;
   if (!allowance.empty() && allowance.size() != options.windows.size())
     throw std::invalid_argument("expected an allowance per integral window");
-  const OeProblem problem = pendulum_oe_problem({&rec}, {&est}, {0.0, 0.0});
+  OeProblem problem = pendulum_oe_problem({&rec}, {&est}, {0.0, 0.0});
+  if (filtered_centres) {
+    for (OeSeries& s : problem.series) {
+      const std::size_t k0 = aligned_start(s, est);
+      if (k0 == std::string::npos) continue;
+      for (std::size_t i = 0; i < s.t.size(); ++i) {
+        const Interval q1(est.y1.q[k0 + i].mid()), q3(est.y3.q[k0 + i].mid());
+        s.readings[i] = {q1, q3};
+        s.states[i] = {q1, Interval(s.states[i][1].mid()), q3, Interval(s.states[i][3].mid())};
+      }
+    }
+  }
   const bool voltage = rec.meta.actuator == ActuatorKind::kVoltage;
+  // Jerks from the whole recording (Bernstein's inequality needs the global bound); speeds and
+  // accelerations from the window's own samples (below).
   const MotionBounds mb = motion_bounds(est, options.margin);
-  const double d1 = mb.d1, d2 = mb.d2, a1 = mb.a1, a2 = mb.a2;
-  // |g'| and |g''| of the integrands that need speeds: g1 = s c dq1^2, g2 = s dq1 dq2
-  // (|s|, |c| <= 1, |s c| <= 1/2; product rule, each factor's derivative bounded separately).
-  const double g1p = d2 * d1 * d1 + d1 * a1;
-  const double g1pp =
-      2.0 * d2 * d2 * d1 * d1 + 0.5 * a2 * d1 * d1 + 4.0 * d2 * d1 * a1 + a1 * a1 + d1 * mb.j1;
-  const double g2p = d2 * d2 * d1 + a1 * d2 + d1 * a2;
-  const double g2pp = d2 * d2 * d2 * d1 + d2 * d2 * d1 + a2 * d1 + 2.0 * d2 * (a1 * d2 + d1 * a2) +
-                      mb.j1 * d2 + 2.0 * a1 * a2 + d1 * mb.j2;
   const Interval zero(0.0), half(0.5);
   int added = 0;
   for (const OeSeries& s : problem.series) {
@@ -89,6 +104,20 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
       g1[i] = sx * cos(x[2]) * sqr(x[1]);
       g2[i] = sx * x[1] * x[3];
     }
+    // |dq| and |ddq| at each sample: the filters' bounds (the estimate's samples, in order).
+    std::vector<double> sp1(n), sp2(n), ac1(n, mb.a1), ac2(n, mb.a2);
+    const std::size_t k0 = aligned_start(s, est);
+    for (std::size_t i = 0; i < n; ++i) {
+      sp1[i] = k0 == std::string::npos ? s.states[i][1].mag() : est.y1.dq[k0 + i].mag();
+      sp2[i] = k0 == std::string::npos ? s.states[i][3].mag() : est.y3.dq[k0 + i].mag();
+    }
+    if (k0 != std::string::npos) {
+      for (std::size_t i = 0; i < n; ++i) {
+        ac1[i] = est.y1.ddq[k0 + i].mag();
+        ac2[i] = est.y3.ddq[k0 + i].mag();
+      }
+    }
+    const double m_up = options.margin * (1.0 + 1e-12);
     const double h_mean = (s.t.back() - s.t.front()) / static_cast<double>(n - 1);
     for (std::size_t w = 0; w < options.windows.size(); ++w) {
       const double length = options.windows[w];
@@ -114,6 +143,28 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
         }
         sum_h3 *= 1.0 + 1e-12;
         const double tau_min = std::min(t_l.lo(), t_r.lo());
+        // Between the window's samples |dq| and |ddq| stay below the margin times their largest
+        // bound at the samples (the filters' band assumption: a motion far below the sampling
+        // rate does not peak between samples).
+        double d1 = 0.0, d2 = 0.0, a1 = 0.0, a2 = 0.0;
+        for (std::size_t i = a; i <= b; ++i) {
+          d1 = std::max(d1, sp1[i]);
+          d2 = std::max(d2, sp2[i]);
+          a1 = std::max(a1, ac1[i]);
+          a2 = std::max(a2, ac2[i]);
+        }
+        d1 *= m_up, d2 *= m_up;
+        a1 = std::min(a1 * m_up, mb.a1);
+        a2 = std::min(a2 * m_up, mb.a2);
+        // |g'| and |g''| of the integrands that need speeds: g1 = s c dq1^2, g2 = s dq1 dq2
+        // (|s|, |c| <= 1, |s c| <= 1/2; product rule, each factor's derivative bounded apart).
+        const double g1p = d2 * d1 * d1 + d1 * a1;
+        const double g1pp = 2.0 * d2 * d2 * d1 * d1 + 0.5 * a2 * d1 * d1 + 4.0 * d2 * d1 * a1 +
+                            a1 * a1 + d1 * mb.j1;
+        const double g2p = d2 * d2 * d1 + a1 * d2 + d1 * a2;
+        const double g2pp = d2 * d2 * d2 * d1 + d2 * d2 * d1 + a2 * d1 +
+                            2.0 * d2 * (a1 * d2 + d1 * a2) + mb.j1 * d2 + 2.0 * a1 * a2 +
+                            d1 * mb.j2;
         // D2[x], each reading once.
         auto second_difference = [&](const Interval& xa, const Interval& xm, const Interval& xb) {
           return xb * inv_r - xm * (inv_r + inv_l) + xa * inv_l;
@@ -209,6 +260,14 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
   return added;
 }
 
+}  // namespace
+
+int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
+                                  const IntegralRowOptions& options, IdmData& data,
+                                  const IntegralAllowance& allowance) {
+  return append_rows(rec, est, options, data, allowance, false);
+}
+
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,
@@ -222,7 +281,7 @@ IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& r
     one.windows = {length};
     IdmData thin;
     for (std::size_t r = 0; r < recordings.size(); ++r)
-      append_pendulum_integral_rows(*recordings[r], *ests[r], one, thin);
+      append_rows(*recordings[r], *ests[r], one, thin, {}, true);
     std::array<double, 2> e{0.0, 0.0};
     if (!thin.rows.empty()) {
       for (auto& row : thin.rows) {

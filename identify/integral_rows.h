@@ -18,18 +18,19 @@
 // S[f] = (1/tR) int_m^b f(q2) dq1 - (1/tL) int_a^m f(q2) dq1; each row is divided by int K, so
 // the model-error allowance eps_i (N·m, a bounded disturbance torque) is the one of the IDM
 // rows. One count of quantisation enters D2 as 4 counts / tau, where the IDM rows carry the
-// differentiator's gain on ddq: on a 1 kHz recording the rows of 0.1-0.8 s windows are what
-// brings the box below the paper's widths.
+// differentiator's gain on ddq: on ideal-plant recordings at 500 Hz-2 kHz these rows are what
+// brings the box below the paper's widths (docs/identification.md).
 //
 // Soundness. Every angle is the reading's interval (the true angle at the sample time lies in
 // it); the terms that need a speed (the two products in Q2) take the filters' bounds. Integrals
 // between samples use the trapezoid (and its Stieltjes analogue, written so that each reading
 // enters once) plus the rule's error, h^3/12 max|g''| per period. That error needs bounds of
 // the speeds, accelerations and jerks between samples: `margin` times the largest bound the
-// filters give at the samples for dq and ddq, and 2 pi cutoff times that for the jerk
-// (Bernstein's inequality for a motion band-limited below the cut-off: the filters' own
-// assumption). The error terms are small (1e-3 of the coefficients on the bundled data); the
-// assumption is the filters' band assumption, no new one.
+// filters give for dq and ddq at the window's samples (a motion far below the sampling rate
+// does not peak between samples), and 2 pi cutoff times the recording's largest ddq bound for
+// the jerk (Bernstein's inequality for a motion band-limited below the cut-off). Both are the
+// filters' own band assumption, no new one; the error terms are about 1e-3 of the coefficients
+// on the bundled data.
 
 #include <array>
 #include <string>
@@ -44,7 +45,7 @@ namespace vnmpc {
 
 struct IntegralRowOptions {
   /// Kernel lengths t_b - t_a (s); empty: no rows. Windows start every `stride` x length.
-  std::vector<double> windows{0.2, 0.4, 0.8};
+  std::vector<double> windows{0.2, 0.3, 0.4, 0.6, 0.8, 1.2};
   double stride = 0.25;
   /// Between samples |dq| and |ddq| stay below margin x the largest filtered bound.
   double margin = 1.5;
@@ -64,15 +65,17 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
                                   const IntegralAllowance& allowance = {});
 
 /// The automatic model-error allowance of the integrated rows, per kernel length (N·m, arm and
-/// pendulum): the smallest allowance for which some parameter of `prior` satisfies the rows'
-/// centres (their coefficients at the midpoints of the readings and speed bounds), times
+/// pendulum): the smallest allowance for which some parameter of `prior` satisfies the rows
+/// built on the filtered angles' midpoints (and the speed bounds' midpoints, thin), times
 /// `allowance_margin`. The rows' own intervals cannot see an unmodelled torque that a parameter
 /// bias explains as well (on the rich synthetic plant they need a tenth of what the truth
-/// needs); their centres can, up to the quantisation noise. Per length, because an unmodelled
-/// torque that changes sign (Coulomb friction, an input lag) averages out over long kernels,
-/// and the quantisation over short ones: one allowance for all would be the short kernels'
-/// noise. A heuristic like every automatic allowance: measured, not proved
-/// (docs/identification.md). `centres` (may be null) receives the centres' allowances.
+/// needs); rows on smoothed angles can, without the readings' quantisation noise (on the ideal
+/// plant they need almost nothing). Per length, because an unmodelled torque that changes sign
+/// (Coulomb friction, an input lag) averages out over long kernels: one allowance for all would
+/// be the short kernels'. A heuristic like every automatic allowance: measured, not proved (on
+/// 12 rich-plant recordings it is at least 0.46 of what the truth needs, per length; hence the
+/// margin of 3; docs/identification.md). `centres` (may be null) receives the allowances before
+/// the margin.
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,

@@ -46,7 +46,7 @@ struct IdentifyOptions {
   std::string contractor = "lp";
   SiviaOptions sivia;
   DerivativePipelineOptions pipeline;
-  std::string integral_windows = "0.2,0.4,0.8";
+  std::string integral_windows = "0.2,0.3,0.4,0.6,0.8,1.2";
 };
 
 int run_identify(IdentifyOptions o) {

@@ -134,29 +134,30 @@ TEST(IntegralRows, RichPlantTruthInsideWithTheAutomaticAllowance) {
 
 TEST(IntegralRows, BringTheIdealPlantsHullBelowThePapersWidths) {
   const auto paper = paper_parameters().values;
-  for (std::uint64_t seed : {2, 3}) {
-    const SyntheticRecording r = make_recording("identification", seed, true, 1000.0);
-    const DerivativeEstimate est = estimate_derivatives(r.recording);
-    IdmData data;
-    append_pendulum_idm(r.recording, est, data);
-    const ParamBox prior = default_prior();
-    const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
-    const IntegralRowOptions o;
-    const IntegralAllowance allowance = integral_rows_allowance({&r.recording}, {&est}, o, prior);
-    append_pendulum_integral_rows(r.recording, est, o, data, allowance);
-    const ParamBox both = PolytopeHull(data, {0.0, 0.0}).hull(prior);
-    std::printf("[figure] 1 kHz ideal seed %llu, width / paper, IDM -> IDM + integrated:",
-                static_cast<unsigned long long>(seed));
-    for (std::size_t j = 0; j < both.size(); ++j) {
-      ASSERT_FALSE(both[j].is_empty());
-      EXPECT_TRUE(both[j].contains(r.truth.params[j])) << j;
-      EXPECT_LT(both[j].width(), paper[j].width()) << j;
-      EXPECT_LE(both[j].width(), idm[j].width()) << j;
-      std::printf(" %.3g->%.3g", idm[j].width() / paper[j].width(),
-                  both[j].width() / paper[j].width());
+  for (double fs : {500.0, 1000.0})
+    for (std::uint64_t seed : {1, 2, 3}) {
+      const SyntheticRecording r = make_recording("identification", seed, true, fs);
+      const DerivativeEstimate est = estimate_derivatives(r.recording);
+      IdmData data;
+      append_pendulum_idm(r.recording, est, data);
+      const ParamBox prior = default_prior();
+      const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+      const IntegralRowOptions o;
+      const IntegralAllowance allowance = integral_rows_allowance({&r.recording}, {&est}, o, prior);
+      append_pendulum_integral_rows(r.recording, est, o, data, allowance);
+      const ParamBox both = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+      std::printf("[figure] %g Hz ideal seed %llu, width / paper, IDM -> IDM + integrated:", fs,
+                  static_cast<unsigned long long>(seed));
+      for (std::size_t j = 0; j < both.size(); ++j) {
+        ASSERT_FALSE(both[j].is_empty());
+        EXPECT_TRUE(both[j].contains(r.truth.params[j])) << j;
+        EXPECT_LT(both[j].width(), paper[j].width()) << j;
+        EXPECT_LE(both[j].width(), idm[j].width()) << j;
+        std::printf(" %.3g->%.3g", idm[j].width() / paper[j].width(),
+                    both[j].width() / paper[j].width());
+      }
+      std::printf("\n");
     }
-    std::printf("\n");
-  }
 }
 
 }  // namespace
