@@ -1,11 +1,13 @@
 // The integrated equations of motion (identify/integral_rows.h): every row holds at the true
 // parameters (ideal plants, four sampling rates, every scenario); claiming a finer encoder than
 // the one that made the data breaks that; on the rich plant the automatic allowance keeps the
-// truth; and the rows bring the hull below the paper's widths on the ideal plant.
+// truth; the rows bring the hull below the paper's widths on the ideal plant; and on the real
+// QUBE recordings (skipped where ../shared/data is absent) they fix the pendulum group's scale.
 
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
@@ -158,6 +160,44 @@ TEST(IntegralRows, BringTheIdealPlantsHullBelowThePapersWidths) {
       }
       std::printf("\n");
     }
+}
+
+TEST(IntegralRows, NarrowTheRealQubeBoxThroughTheMotorModel) {
+  const std::filesystem::path dir =
+      std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
+  std::vector<Recording> recs;
+  std::vector<DerivativeEstimate> ests;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    recs.push_back(import_qube_servo2(entry.path().string()));
+    ests.push_back(estimate_derivatives(recs.back()));
+  }
+  std::vector<const Recording*> rp;
+  std::vector<const DerivativeEstimate*> ep;
+  IdmData data;
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    rp.push_back(&recs[i]);
+    ep.push_back(&ests[i]);
+    append_pendulum_idm(recs[i], ests[i], data);
+  }
+  const ParamBox prior = default_prior();
+  const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+  const IntegralRowOptions o;
+  const IntegralAllowance allowance = integral_rows_allowance(rp, ep, o, prior);
+  int rows = 0;
+  for (std::size_t i = 0; i < recs.size(); ++i)
+    rows += append_pendulum_integral_rows(recs[i], ests[i], o, data, allowance);
+  const ParamBox both = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+  ASSERT_FALSE(both[0].is_empty()) << "the QUBE rows are inconsistent";
+  // The voltage actuator's rows (tau = kt (V - km dq1) / Rm) fix the pendulum group's scale,
+  // which the IDM rows alone leave at the prior's bound.
+  std::printf(
+      "[figure] QUBE train, %d integrated rows, arm allowance %.3g N*m (0.2 s): upper "
+      "bounds mu2 %.3g -> %.3g, mu3 %.3g -> %.3g, mug %.3g -> %.3g\n",
+      rows, allowance[0][0], idm[1].hi(), both[1].hi(), idm[2].hi(), both[2].hi(), idm[4].hi(),
+      both[4].hi());
+  for (int j : {1, 2, 4})
+    EXPECT_LT(both[static_cast<std::size_t>(j)].hi(), 0.1 * idm[static_cast<std::size_t>(j)].hi());
 }
 
 }  // namespace
