@@ -42,6 +42,7 @@ if(VNMPC_SANITIZE)
 endif()
 add_test(NAME closed_loop COMMAND closed_loop_test)
 set_tests_properties(closed_loop PROPERTIES LABELS soundness TIMEOUT 1500)
+vnmpc_test(identified_loop_test SOURCES nmpc/identified_loop_test.cpp LIBS vnmpc::nmpc vnmpc::identify)
 
 # The soundness test prints its sample counts; it is one ctest entry so the figures stay together.
 add_executable(validated_integrator_test model/validated_integrator_test.cpp)
