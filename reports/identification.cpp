@@ -13,6 +13,20 @@ namespace vnmpc::reports {
 
 namespace {
 std::string point_json(double v) { return fmt(v, 17); }
+
+// "0.2, 0.3, ..." (s) and "0.2 s 0.0139, 0.000439; ..." (N*m, arm and pendulum per length).
+std::string windows_text(const std::vector<double>& windows) {
+  std::string w;
+  for (double x : windows) w += (w.empty() ? "" : ", ") + fmt(x, 3);
+  return w;
+}
+std::string allowance_text(const IntegralAllowance& allowance, const std::vector<double>& windows) {
+  std::string a;
+  for (std::size_t w = 0; w < allowance.size(); ++w)
+    a += (w > 0 ? "; " : "") + fmt(windows[w], 3) + " s " + fmt(allowance[w][0], 3) + ", " +
+         fmt(allowance[w][1], 3);
+  return a;
+}
 }  // namespace
 
 IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
@@ -50,20 +64,12 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
         append_pendulum_integral_rows(recs[i], ests[i], s.integral, data, r.integral_allowance);
   if (r.integral_rows > 0)
     progress("identify: " + std::to_string(r.integral_rows) + " integrated rows (tent kernels of " +
-             [&] {
-               std::string w;
-               for (double x : s.integral.windows) w += (w.empty() ? "" : ", ") + fmt(x, 3);
-               return w;
-             }() +
-             " s)" + (r.integral_allowance.empty() ? std::string() : [&] {
-               std::string a = "; their allowance (auto, the centres' smallest times " +
-                               fmt(s.integral.allowance_margin, 3) + "), arm, pendulum:";
-               for (std::size_t w = 0; w < r.integral_allowance.size(); ++w)
-                 a += (w > 0 ? ";" : "") + std::string(" ") + fmt(s.integral.windows[w], 3) +
-                      " s " + fmt(r.integral_allowance[w][0], 3) + ", " +
-                      fmt(r.integral_allowance[w][1], 3);
-               return a + " N*m";
-             }()));
+             windows_text(s.integral.windows) + " s)" +
+             (r.integral_allowance.empty()
+                  ? std::string()
+                  : "; their allowance (auto, the centres' smallest times " +
+                        fmt(s.integral.allowance_margin, 3) + "), arm, pendulum: " +
+                        allowance_text(r.integral_allowance, s.integral.windows) + " N*m"));
   // The model-error allowance: the smallest that makes the IDM rows consistent, per equation
   // (each with the other generous), times the margin.
   std::vector<double> needed{0.0, 0.0};
@@ -331,25 +337,12 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
      << "."
      << (r.integral_rows > 0
              ? " Integrated equations of motion: " + std::to_string(r.integral_rows) +
-                   " rows, tent kernels of " +
-                   [&] {
-                     std::string w;
-                     for (double x : s.integral.windows) w += (w.empty() ? "" : ", ") + fmt(x, 3);
-                     return w;
-                   }() +
-                   " s" +
+                   " rows, tent kernels of " + windows_text(s.integral.windows) + " s" +
                    (r.integral_allowance.empty()
                         ? std::string(", the given model error")
                         : ", automatic allowance (the centres' smallest times " +
-                              fmt(s.integral.allowance_margin, 3) + ") " +
-                              [&] {
-                                std::string a;
-                                for (std::size_t w = 0; w < r.integral_allowance.size(); ++w)
-                                  a += (w > 0 ? "; " : "") + fmt(r.integral_allowance[w][0], 3) +
-                                       ", " + fmt(r.integral_allowance[w][1], 3);
-                                return a;
-                              }() +
-                              " N*m (arm, pendulum)") +
+                              fmt(s.integral.allowance_margin, 3) + ", arm, pendulum) " +
+                              allowance_text(r.integral_allowance, s.integral.windows) + " N*m") +
                    "."
              : std::string())
      << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
