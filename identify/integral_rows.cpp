@@ -20,25 +20,22 @@ std::string IntegralRowOptions::validate() const {
 
 namespace {
 
-// Bounds between samples, from the filtered bounds at the samples (see the header).
-struct MotionBounds {
-  double d1 = 0.0, d2 = 0.0;  // |dq1|, |dq2|
-  double a1 = 0.0, a2 = 0.0;  // |ddq1|, |ddq2|
-  double j1 = 0.0, j2 = 0.0;  // |dddq1|, |dddq2|
+// The recording's largest filtered |ddq| bound per joint, and the jerk bounds between samples
+// (Bernstein's inequality: 2 pi cutoff times margin times that bound; see the header).
+struct RecordingBounds {
+  double a1 = 0.0, a2 = 0.0;  // max |ddq1|, |ddq2| at the samples
+  double j1 = 0.0, j2 = 0.0;  // |dddq1|, |dddq2| between them
 };
 
-MotionBounds motion_bounds(const DerivativeEstimate& est, double margin) {
-  MotionBounds b;
+RecordingBounds recording_bounds(const DerivativeEstimate& est, double margin) {
+  RecordingBounds b;
   for (std::size_t k = 0; k < est.t.size(); ++k) {
-    b.d1 = std::max(b.d1, est.y1.dq[k].mag());
-    b.d2 = std::max(b.d2, est.y3.dq[k].mag());
     b.a1 = std::max(b.a1, est.y1.ddq[k].mag());
     b.a2 = std::max(b.a2, est.y3.ddq[k].mag());
   }
-  // Rounded up by the margin's own relative slack (these feed error terms, not coefficients).
-  const double m = margin * (1.0 + 1e-12);
-  b.d1 *= m, b.d2 *= m, b.a1 *= m, b.a2 *= m;
-  const double bernstein = 2.0 * 3.141592653589794 * est.cutoff_hz * (1.0 + 1e-12);
+  // Rounded up by a relative slack (these feed error terms, not coefficients).
+  const double bernstein =
+      2.0 * 3.141592653589794 * est.cutoff_hz * margin * (1.0 + 1e-12) * (1.0 + 1e-12);
   b.j1 = bernstein * b.a1;
   b.j2 = bernstein * b.a2;
   return b;
@@ -85,7 +82,7 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
   const bool voltage = rec.meta.actuator == ActuatorKind::kVoltage;
   // Jerks from the whole recording (Bernstein's inequality needs the global bound); speeds and
   // accelerations from the window's own samples (below).
-  const MotionBounds mb = motion_bounds(est, options.margin);
+  const RecordingBounds mb = recording_bounds(est, options.margin);
   const Interval zero(0.0), half(0.5);
   int added = 0;
   for (const OeSeries& s : problem.series) {
@@ -154,8 +151,7 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           a2 = std::max(a2, ac2[i]);
         }
         d1 *= m_up, d2 *= m_up;
-        a1 = std::min(a1 * m_up, mb.a1);
-        a2 = std::min(a2 * m_up, mb.a2);
+        a1 *= m_up, a2 *= m_up;
         // |g'| and |g''| of the integrands that need speeds: g1 = s c dq1^2, g2 = s dq1 dq2
         // (|s|, |c| <= 1, |s c| <= 1/2; product rule, each factor's derivative bounded apart).
         const double g1p = d2 * d1 * d1 + d1 * a1;

@@ -27,9 +27,9 @@
 // enters once) plus the rule's error, h^3/12 max|g''| per period. That error needs bounds of
 // the speeds, accelerations and jerks between samples: `margin` times the largest bound the
 // filters give for dq and ddq at the window's samples (a motion far below the sampling rate
-// does not peak between samples), and 2 pi cutoff times the recording's largest ddq bound for
-// the jerk (Bernstein's inequality for a motion band-limited below the cut-off). Both are the
-// filters' own band assumption, no new one; the error terms are about 1e-3 of the coefficients
+// does not peak between samples), and 2 pi cutoff times `margin` times the recording's largest ddq
+// bound for the jerk (Bernstein's inequality for a motion band-limited below the cut-off). Both are
+// the filters' own band assumption, no new one; the error terms are about 1e-3 of the coefficients
 // on the bundled data.
 
 #include <array>
