@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -23,6 +24,7 @@ std::string CoverageOptions::validate() const {
   if (!(horizon >= 0.0)) return "expected a horizon >= 0 s";
   if (counted < 0) return "expected a counted component >= 0";
   if (max_pieces < 1) return "expected max_pieces >= 1";
+  if (horizon_pieces < 1) return "expected horizon_pieces >= 1";
   if (!(max_seconds > 0.0)) return "expected max_seconds > 0";
   if (auto why = integrator.validate(); !why.empty()) return "integrator: " + why;
   return {};
@@ -30,12 +32,25 @@ std::string CoverageOptions::validate() const {
 
 namespace {
 
-/// One tube from sample `first` to `last` (or where it stops): the enclosure of component
-/// `state` at each sample after `first`; returns the last sample reached.
-int run_tube(ValidatedIntegrator& integ, const OeSeries& s, const std::vector<Interval>& params,
-             int first, int last, int state, std::vector<Interval>& out) {
-  SetState st = integ.initial(s.states[static_cast<std::size_t>(first)], params,
-                              s.t[static_cast<std::size_t>(first)], true);
+/// A piece of a paving: a parameter box and an initial-state box, its tube of the counted
+/// component over a window of samples (index 0 = the window's first sample), and each
+/// component's share of the set's width where the tube stopped.
+struct Piece {
+  std::vector<Interval> p;  // parameters, then the initial state
+  int reached = 0;          // the last sample reached (absolute index)
+  std::vector<Interval> tube;
+  std::vector<double> share;
+};
+
+/// Runs a piece's tube from sample `first` to `last`. A half of a cut piece keeps its parent's tube
+/// up to where the parent stopped (sound: the half's solutions are among the parent's), so a piece
+/// never reaches less than its parent; its own boxes, tighter, replace the parent's where it
+/// gets.
+void run_piece(ValidatedIntegrator& integ, const OeSeries& s, std::size_t np, int state, int first,
+               int last, Piece& piece) {
+  const std::vector<Interval> params(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
+  const std::vector<Interval> y0(piece.p.begin() + static_cast<long>(np), piece.p.end());
+  SetState st = integ.initial(y0, params, s.t[static_cast<std::size_t>(first)], true);
   int reached = first;
   for (int i = first + 1; i <= last; ++i) {
     if (!integ
@@ -43,39 +58,7 @@ int run_tube(ValidatedIntegrator& integ, const OeSeries& s, const std::vector<In
                       s.t[static_cast<std::size_t>(i)])
              .ok())
       break;
-    out[static_cast<std::size_t>(i)] = st.box[static_cast<std::size_t>(state)];
-    reached = i;
-  }
-  return reached;
-}
-
-/// A piece of the paper mode's paving: a parameter box and an initial-state box, its tube of the
-/// counted component, and each component's share of the set's width where the tube stopped.
-struct Piece {
-  std::vector<Interval> p;  // parameters, then the initial state
-  int reached = 0;
-  std::vector<Interval> tube;
-  std::vector<double> share;
-};
-
-/// Runs a piece's tube from the series' start. A half of a cut piece keeps its parent's tube up
-/// to where the parent stopped (sound: the half's solutions are among the parent's), so a piece
-/// never reaches less than its parent; its own boxes, tighter, replace the parent's where it
-/// gets.
-void run_piece(ValidatedIntegrator& integ, const OeSeries& s, std::size_t np, int state,
-               Piece& piece) {
-  const std::vector<Interval> params(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
-  const std::vector<Interval> y0(piece.p.begin() + static_cast<long>(np), piece.p.end());
-  SetState st = integ.initial(y0, params, s.t.front(), true);
-  const int n = static_cast<int>(s.t.size());
-  int reached = 0;
-  for (int i = 1; i < n; ++i) {
-    if (!integ
-             .advance(st, params, s.inputs[static_cast<std::size_t>(i - 1)],
-                      s.t[static_cast<std::size_t>(i)])
-             .ok())
-      break;
-    piece.tube[static_cast<std::size_t>(i)] = st.box[static_cast<std::size_t>(state)];
+    piece.tube[static_cast<std::size_t>(i - first)] = st.box[static_cast<std::size_t>(state)];
     reached = i;
   }
   piece.reached = std::max(piece.reached, reached);
@@ -135,6 +118,58 @@ std::size_t cut_component(const Piece& piece, const std::vector<Interval>& whole
   return best > 1e-9 ? j : whole.size();
 }
 
+/// The pieces of one tube from sample `first` to `last`: the box `whole` (parameters, then the
+/// initial state) is cut into pieces (they cover it) until every piece reaches `last`, there are
+/// `max_pieces`, or `max_seconds` have passed since `start`. Each round cuts the pieces that
+/// stopped first (as many as there are workers for their halves) and runs the halves in parallel.
+template <class Integrators>
+std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t np, int state,
+                        int first, int last, const std::vector<Interval>& whole, int max_pieces,
+                        bool cut_by_share, std::chrono::steady_clock::time_point start,
+                        double max_seconds) {
+  std::vector<Piece> pieces(1);
+  pieces[0].p = whole;
+  pieces[0].reached = first;
+  pieces[0].tube.assign(static_cast<std::size_t>(last - first + 1), Interval::empty());
+  std::vector<std::size_t> pending{0};
+  const int workers = std::max(1, tbb::this_task_arena::max_concurrency());
+  while (true) {
+    if (pending.size() == 1) {
+      run_piece(*integrators.local(), s, np, state, first, last, pieces[pending.front()]);
+    } else {
+      tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t k) {
+        run_piece(*integrators.local(), s, np, state, first, last, pieces[pending[k]]);
+      });
+    }
+    pending.clear();
+    std::vector<std::size_t> stopped;
+    for (std::size_t k = 0; k < pieces.size(); ++k)
+      if (pieces[k].reached < last) stopped.push_back(k);
+    std::stable_sort(stopped.begin(), stopped.end(), [&](std::size_t a, std::size_t b) {
+      return pieces[a].reached < pieces[b].reached;
+    });
+    const int room = max_pieces - static_cast<int>(pieces.size());
+    const int cuts = std::min({static_cast<int>(stopped.size()), room, std::max(1, workers / 2)});
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed >= max_seconds || cuts <= 0) break;
+    for (int c = 0; c < cuts; ++c) {
+      const std::size_t k = stopped[static_cast<std::size_t>(c)];
+      const std::size_t j = cut_component(pieces[k], whole, np, cut_by_share);
+      if (j == whole.size()) continue;  // a point: nothing to cut
+      auto [lo, hi] = pieces[k].p[j].bisect();
+      Piece b = pieces[k];  // both halves start from the parent's tube (see run_piece)
+      pieces[k].p[j] = lo;
+      b.p[j] = hi;
+      pieces.push_back(std::move(b));
+      pending.push_back(k);
+      pending.push_back(pieces.size() - 1);
+    }
+    if (pending.empty()) break;
+  }
+  return pieces;
+}
+
 }  // namespace
 
 std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector<Interval>& params,
@@ -148,7 +183,7 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
   const int state = problem.measured[static_cast<std::size_t>(o.counted)];
   tbb::enumerable_thread_specific<std::unique_ptr<ValidatedIntegrator>> integrators(
       [&] { return std::make_unique<ValidatedIntegrator>(*problem.model, o.integrator); });
-  ValidatedIntegrator& integ = *integrators.local();
+  const std::size_t np = params.size();
   std::vector<CoverageResult> results;
   for (const OeSeries& s : problem.series) {
     const auto start = std::chrono::steady_clock::now();
@@ -162,10 +197,32 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
     r.tube.assign(static_cast<std::size_t>(n), Interval::empty());
     for (const auto& reading : s.readings)
       r.reading.push_back(reading[static_cast<std::size_t>(o.counted)]);
-    std::vector<bool> counted(static_cast<std::size_t>(n), false);
     if (o.horizon > 0.0 && s.states.size() != s.t.size())
       throw std::invalid_argument("horizon mode needs a state box at every sample (filtered data)");
+    // The joint tube of a paving over samples first..last: the hull of the pieces' boxes at each
+    // sample up to where the shortest piece got; a sample is covered when some piece's box meets
+    // its reading. Returns the last sample reached.
+    auto join = [&](const std::vector<Piece>& pieces, int first, int last) {
+      int reached = last;
+      for (const auto& piece : pieces) reached = std::min(reached, piece.reached);
+      for (int i = first + 1; i <= reached; ++i) {
+        Interval u = Interval::empty();
+        bool met = false;
+        for (const auto& piece : pieces) {
+          const Interval& b = piece.tube[static_cast<std::size_t>(i - first)];
+          u = u.is_empty() ? b : hull(u, b);
+          met |= !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
+        }
+        r.tube[static_cast<std::size_t>(i)] = u;
+        ++r.n_t;
+        r.n_q += met ? 1 : 0;
+      }
+      return reached;
+    };
+    std::vector<Interval> whole = params;
     if (o.horizon > 0.0) {
+      // A tube of length H from the measured state box every H seconds, each cut into at most
+      // horizon_pieces pieces where it stops short.
       int first = 0;
       while (first + 1 < n) {
         int last = first + 1;
@@ -173,86 +230,25 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
                s.t[static_cast<std::size_t>(last + 1)] - s.t[static_cast<std::size_t>(first)] <=
                    o.horizon + 1e-12)
           ++last;
-        std::vector<Interval> piece(static_cast<std::size_t>(n), Interval::empty());
-        const int reached = run_tube(integ, s, params, first, last, state, piece);
+        whole.resize(np);
+        whole.insert(whole.end(), s.states[static_cast<std::size_t>(first)].begin(),
+                     s.states[static_cast<std::size_t>(first)].end());
+        const std::vector<Piece> pieces =
+            pave(integrators, s, np, state, first, last, whole, o.horizon_pieces, o.cut_by_share,
+                 start, std::numeric_limits<double>::infinity());
+        const int reached = join(pieces, first, last);
         ++r.restarts;
+        r.pieces = std::max(r.pieces, static_cast<int>(pieces.size()));
         if (reached < last) ++r.failed_restarts;
-        for (int i = first + 1; i <= reached; ++i) {
-          r.tube[static_cast<std::size_t>(i)] = piece[static_cast<std::size_t>(i)];
-          counted[static_cast<std::size_t>(i)] = true;
-        }
         first = last;
       }
       r.t_reached = r.t_end;
     } else {
-      // Pieces of the parameter and initial-state box (they cover it). Each round cuts the
-      // pieces that stopped first (as many as there are workers for their halves) and runs
-      // the halves, until every piece reaches the end or the budget is spent.
-      const std::size_t np = params.size();
-      std::vector<Interval> whole = params;
       whole.insert(whole.end(), s.states.front().begin(), s.states.front().end());
-      std::vector<Piece> pieces(1);
-      pieces[0].p = whole;
-      pieces[0].tube.assign(static_cast<std::size_t>(n), Interval::empty());
-      std::vector<std::size_t> pending{0};
-      const int workers = std::max(1, tbb::this_task_arena::max_concurrency());
-      while (true) {
-        tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t k) {
-          run_piece(*integrators.local(), s, np, state, pieces[pending[k]]);
-        });
-        pending.clear();
-        const double elapsed =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::vector<std::size_t> stopped;
-        for (std::size_t k = 0; k < pieces.size(); ++k)
-          if (pieces[k].reached < n - 1) stopped.push_back(k);
-        std::stable_sort(stopped.begin(), stopped.end(), [&](std::size_t a, std::size_t b) {
-          return pieces[a].reached < pieces[b].reached;
-        });
-        const int room = o.max_pieces - static_cast<int>(pieces.size());
-        const int cuts =
-            std::min({static_cast<int>(stopped.size()), room, std::max(1, workers / 2)});
-        if (elapsed >= o.max_seconds || cuts <= 0) break;
-        for (int c = 0; c < cuts; ++c) {
-          const std::size_t k = stopped[static_cast<std::size_t>(c)];
-          const std::size_t j = cut_component(pieces[k], whole, np, o.cut_by_share);
-          if (j == whole.size()) continue;  // a point: nothing to cut
-          auto [lo, hi] = pieces[k].p[j].bisect();
-          Piece b = pieces[k];  // both halves start from the parent's tube (see run_piece)
-          pieces[k].p[j] = lo;
-          b.p[j] = hi;
-          pieces.push_back(std::move(b));
-          pending.push_back(k);
-          pending.push_back(pieces.size() - 1);
-        }
-        if (pending.empty()) break;
-      }
-      int reached_all = n - 1;
-      for (const auto& piece : pieces) reached_all = std::min(reached_all, piece.reached);
+      const std::vector<Piece> pieces = pave(integrators, s, np, state, 0, n - 1, whole,
+                                             o.max_pieces, o.cut_by_share, start, o.max_seconds);
       r.pieces = static_cast<int>(pieces.size());
-      for (int i = 1; i <= reached_all; ++i) {
-        Interval u = Interval::empty();
-        bool met = false;  // covered when some piece's box meets the reading
-        for (const auto& piece : pieces) {
-          const Interval& b = piece.tube[static_cast<std::size_t>(i)];
-          u = u.is_empty() ? b : hull(u, b);
-          met |= !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
-        }
-        r.tube[static_cast<std::size_t>(i)] = u;
-        counted[static_cast<std::size_t>(i)] = true;
-        r.n_q += met ? 1 : 0;
-      }
-      r.n_t = reached_all;
-      r.t_reached = s.t[static_cast<std::size_t>(reached_all)];
-    }
-    if (o.horizon > 0.0) {
-      for (int i = 1; i < n; ++i) {
-        if (!counted[static_cast<std::size_t>(i)]) continue;
-        ++r.n_t;
-        if (!intersect(r.tube[static_cast<std::size_t>(i)], r.reading[static_cast<std::size_t>(i)])
-                 .is_empty())
-          ++r.n_q;
-      }
+      r.t_reached = s.t[static_cast<std::size_t>(join(pieces, 0, n - 1))];
     }
     r.samples = n - 1;
     r.coverage_percent =

@@ -12,7 +12,7 @@
 // piece covers it; the joint tube reaches as far as its shortest piece, so the pieces that stop
 // first are cut next, along the component with the largest share of their width; the halves run
 // in parallel). Horizon mode: a tube of length H restarted from the measured state box every H
-// seconds (the premise of the NMPC).
+// seconds (the premise of the NMPC), each cut into pieces the same way where it stops short.
 
 #include <string>
 #include <vector>
@@ -31,6 +31,10 @@ struct CoverageOptions {
   /// of the last round still run: the union must cover the whole box).
   int max_pieces = 32;
   double max_seconds = 60.0;
+  /// Horizon mode: each restart's tube is cut into at most this many pieces where it stops
+  /// short (1: one tube per restart). The bundled recording's IA box on scenario (a): 341, 365,
+  /// 418, 496, 593 of 1272 samples reached with 1, 2, 4, 8, 16 pieces, in 2.2-99 s.
+  int horizon_pieces = 4;
   /// Paper mode: cut a piece along the component (parameter or initial state) with the largest
   /// share of its set's width where its tube stopped (sum over states of |sensitivity| x radius
   /// / the state's radius), instead of the relatively widest. The paper's box released at rest
@@ -52,7 +56,7 @@ struct CoverageResult {
   double coverage_percent = 0.0;
   /// How far the tube got (paper mode; the series' end in horizon mode), and its start.
   double t_start = 0.0, t_reached = 0.0, t_end = 0.0;
-  int pieces = 0;           ///< parameter pieces (paper mode)
+  int pieces = 0;           ///< pieces (paper mode; horizon mode: the most of any restart)
   int restarts = 0;         ///< horizon tubes (horizon mode)
   int failed_restarts = 0;  ///< horizon tubes cut short (their samples past the cut not counted)
   long samples = 0;  ///< samples after the start (N_t / samples: the share the tubes reached)

@@ -185,9 +185,13 @@ Subcommand add_coverage(CLI::App& root) {
                   "One tube: no more cuts after this many seconds per recording (the halves of the "
                   "last cuts still run)")
       ->capture_default_str();
+  app->add_option("--horizon-pieces", o->coverage.horizon_pieces,
+                  "Horizon mode: cut each restart's tube into at most this many pieces where it "
+                  "stops short (1: one tube per restart)")
+      ->capture_default_str();
   app->add_option_function<std::string>(
          "--cut", [o](const std::string& v) { o->coverage.cut_by_share = v == "share"; },
-         "One tube: cut a piece along the parameter or initial-state component with the largest "
+         "How to cut a piece: along the parameter or initial-state component with the largest "
          "share of its width where its tube stopped, or the relatively widest (the paper's box "
          "released at rest in scenario (a), 32 pieces: 0.298 s against 0.224 s)")
       ->check(CLI::IsMember({"share", "widest"}))

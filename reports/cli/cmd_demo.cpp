@@ -297,6 +297,9 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   paper_mode.max_seconds = 1e9;
   CoverageOptions horizon_mode;
   horizon_mode.horizon = 0.16;
+  // One tube per restart: 4 pieces per restart carry the IA box's horizon tubes over 418 instead
+  // of 341 of (a)'s 1272 samples but double the demo's time (272 s against 129 s).
+  horizon_mode.horizon_pieces = 1;
   const double paper_ia[] = {46, 61, 38, 25}, paper_lsmi[] = {41, 34, 20, 21};
   std::vector<std::vector<std::string>> rows;
   std::ostringstream csv;
@@ -375,9 +378,12 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   md << "**Table 2.** Degree of coverage between the model and the recordings: N_q / N_t, N_t the "
         "samples the tube reached, N_q those whose reading interval meets the tube's y3 box. "
      << (d.qube ? ""
-                : "One tube: from the first sample, released at rest, over the recording (4 s). ")
+                : "One tube: from the first sample, released at rest, over the recording (4 s; "
+                  "pieces of the boxes, at most " +
+                      std::to_string(paper_mode.max_pieces) + "). ")
      << "Horizon: a 0.16 s tube restarted from the measured state box every 0.16 s (the premise "
-        "of the controller). A sound tube of a model that made the data covers 100 %; the tubes "
+        "of the controller), one piece each (`vnmpc coverage --horizon-pieces N` cuts them). A "
+        "sound tube of a model that made the data covers 100 %; the tubes "
         "of a box stop where they cannot be validated, and the samples after that are not "
         "counted.\n\n"
      << reports::markdown_table(

@@ -17,6 +17,8 @@ expect 2 "coverage bad integrator option" -- "$vnmpc" coverage --params paper "$
 expect_one_line "coverage bad integrator option"
 expect 2 "coverage bad fold" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --fold newest
 expect_one_line "coverage bad fold"
+expect 2 "coverage no horizon pieces" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon 0.16 --horizon-pieces 0
+expect_one_line "coverage no horizon pieces"
 expect 2 "coverage bad cut" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --cut sideways
 expect_one_line "coverage bad cut"
 # Two pieces cut by share and by relative width: both sound, so 100 % of what they reach.

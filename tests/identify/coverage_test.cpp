@@ -108,6 +108,68 @@ TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
   EXPECT_GE(c.n_t, c.samples * 99 / 100);
 }
 
+// Horizon mode over a box too wide for one tube per restart: cutting each restart into pieces
+// reaches more samples, and the joint tube holds every trajectory sampled from the box and the
+// restart's state box.
+TEST(Coverage, HorizonPiecesReachFurtherAndHoldEverySampledTrajectory) {
+  SyntheticRecording r = ideal_recording("c");
+  keep_first_seconds(r.recording, 2.5);
+  const DerivativeEstimate est = estimate_derivatives(r.recording);
+  const OeProblem problem = pendulum_oe_problem({&r.recording}, {&est}, {0.0, 0.0});
+  // A box of the paper's widths around the truth.
+  std::vector<Interval> box;
+  const auto paper = paper_parameters().values;
+  for (std::size_t j = 0; j < paper.size(); ++j)
+    box.emplace_back(r.truth.params[j] - paper[j].rad(), r.truth.params[j] + paper[j].rad());
+  CoverageOptions o;
+  o.horizon = 0.16;
+  o.horizon_pieces = 1;
+  const CoverageResult one = coverage(problem, box, o).front();
+  o.horizon_pieces = 4;
+  const CoverageResult four = coverage(problem, box, o).front();
+  std::printf(
+      "[coverage] scenario c, horizon 0.16 s, box of the paper's widths: %ld of %ld samples "
+      "reached (%d of %d restarts cut short, %.1f s), with 4 pieces %ld (%d cut short, %.1f s)\n",
+      one.n_t, one.samples, one.failed_restarts, one.restarts, one.seconds, four.n_t,
+      four.failed_restarts, four.seconds);
+  EXPECT_EQ(four.n_q, four.n_t);
+  EXPECT_GT(four.n_t, one.n_t + 40);  // measured: 522 against 440 of 522
+  EXPECT_EQ(four.restarts, one.restarts);
+
+  // Every restart's window, as coverage() cuts them; trajectories from random points of the
+  // parameter box (its corners first) and of the restart's state box, under the input's centre.
+  const OeSeries& s = problem.series.front();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int checked = 0, escaped = 0;
+  for (std::size_t first = 0; first + 1 < s.t.size();) {
+    std::size_t last = first + 1;
+    while (last + 1 < s.t.size() && s.t[last + 1] - s.t[first] <= o.horizon + 1e-12) ++last;
+    for (int k = 0; k < 160; ++k) {
+      std::vector<double> p, y;
+      for (std::size_t j = 0; j < box.size(); ++j) {
+        const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
+        p.push_back(box[j].lo() + f * box[j].width());
+      }
+      for (const Interval& x : s.states[first]) y.push_back(x.lo() + u01(rng) * x.width());
+      for (std::size_t i = first + 1; i <= last && !four.tube[i].is_empty(); ++i) {
+        PiecewiseConstantInput in;
+        in.dt = 1.0;
+        in.values.emplace_back();
+        for (const Interval& x : s.inputs[i - 1]) in.values.back().push_back(x.mid());
+        y = simulate_point(*problem.model, y, p, in, {s.t[i] - s.t[i - 1]}).front();
+        ++checked;
+        escaped += four.tube[i].contains(y[2]) ? 0 : 1;
+      }
+    }
+    first = last;
+  }
+  std::printf("[coverage] %d sampled states checked against the horizon tubes, %d outside\n",
+              checked, escaped);
+  EXPECT_GT(checked, 15000);
+  EXPECT_EQ(escaped, 0);
+}
+
 // Paper mode over the paper's whole box, released at rest in the first 0.6 s of scenario (a): the
 // joint tube of the pieces holds every trajectory sampled from the box (corners and random
 // points), and cutting each piece where its width is carries the union further than cutting the
