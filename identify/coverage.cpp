@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 
 namespace vnmpc {
 
@@ -219,31 +220,38 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       }
       return reached;
     };
-    std::vector<Interval> whole = params;
     if (o.horizon > 0.0) {
       // A tube of length H from the measured state box every H seconds, each cut into at most
-      // horizon_pieces pieces where it stops short.
-      int first = 0;
-      while (first + 1 < n) {
+      // horizon_pieces pieces where it stops short. The restarts are independent: they run in
+      // parallel, and are joined in order.
+      std::vector<std::pair<int, int>> windows;
+      for (int first = 0; first + 1 < n;) {
         int last = first + 1;
         while (last + 1 < n &&
                s.t[static_cast<std::size_t>(last + 1)] - s.t[static_cast<std::size_t>(first)] <=
                    o.horizon + 1e-12)
           ++last;
-        whole.resize(np);
-        whole.insert(whole.end(), s.states[static_cast<std::size_t>(first)].begin(),
-                     s.states[static_cast<std::size_t>(first)].end());
-        const std::vector<Piece> pieces =
-            pave(integrators, s, np, state, first, last, whole, o.horizon_pieces, o.cut_by_share,
-                 start, std::numeric_limits<double>::infinity());
-        const int reached = join(pieces, first, last);
-        ++r.restarts;
-        r.pieces = std::max(r.pieces, static_cast<int>(pieces.size()));
-        if (reached < last) ++r.failed_restarts;
+        windows.emplace_back(first, last);
         first = last;
+      }
+      std::vector<std::vector<Piece>> pavings(windows.size());
+      tbb::parallel_for(std::size_t{0}, windows.size(), [&](std::size_t w) {
+        const auto [first, last] = windows[w];
+        std::vector<Interval> box(params);
+        box.insert(box.end(), s.states[static_cast<std::size_t>(first)].begin(),
+                   s.states[static_cast<std::size_t>(first)].end());
+        pavings[w] = pave(integrators, s, np, state, first, last, box, o.horizon_pieces,
+                          o.cut_by_share, start, std::numeric_limits<double>::infinity());
+      });
+      for (std::size_t w = 0; w < windows.size(); ++w) {
+        const int reached = join(pavings[w], windows[w].first, windows[w].second);
+        ++r.restarts;
+        r.pieces = std::max(r.pieces, static_cast<int>(pavings[w].size()));
+        if (reached < windows[w].second) ++r.failed_restarts;
       }
       r.t_reached = r.t_end;
     } else {
+      std::vector<Interval> whole(params);
       whole.insert(whole.end(), s.states.front().begin(), s.states.front().end());
       const std::vector<Piece> pieces = pave(integrators, s, np, state, 0, n - 1, whole,
                                              o.max_pieces, o.cut_by_share, start, o.max_seconds);

@@ -297,9 +297,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   paper_mode.max_seconds = 1e9;
   CoverageOptions horizon_mode;
   horizon_mode.horizon = 0.16;
-  // One tube per restart: 4 pieces per restart carry the IA box's horizon tubes over 418 instead
-  // of 341 of (a)'s 1272 samples but double the demo's time (272 s against 129 s).
-  horizon_mode.horizon_pieces = 1;
+  horizon_mode.horizon_pieces = paper_mode.max_pieces;
   const double paper_ia[] = {46, 61, 38, 25}, paper_lsmi[] = {41, 34, 20, 21};
   std::vector<std::vector<std::string>> rows;
   std::ostringstream csv;
