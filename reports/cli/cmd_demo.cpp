@@ -380,8 +380,10 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
                   "pieces of the boxes, at most " +
                       std::to_string(paper_mode.max_pieces) + "). ")
      << "Horizon: a 0.16 s tube restarted from the measured state box every 0.16 s (the premise "
-        "of the controller), one piece each (`vnmpc coverage --horizon-pieces N` cuts them). A "
-        "sound tube of a model that made the data covers 100 %; the tubes "
+        "of the controller; pieces of the parameter and state boxes where it stops short, at "
+        "most "
+     << horizon_mode.horizon_pieces
+     << "). A sound tube of a model that made the data covers 100 %; the tubes "
         "of a box stop where they cannot be validated, and the samples after that are not "
         "counted.\n\n"
      << reports::markdown_table(
