@@ -26,6 +26,8 @@ std::string CoverageOptions::validate() const {
   if (counted < 0) return "expected a counted component >= 0";
   if (max_pieces < 1) return "expected max_pieces >= 1";
   if (horizon_pieces < 1) return "expected horizon_pieces >= 1";
+  if (!(restart_every >= 0.0)) return "expected restart_every >= 0 s";
+  if (restart_every > 0.0 && horizon <= 0.0) return "restart_every needs a horizon > 0 s";
   if (!(max_seconds > 0.0)) return "expected max_seconds > 0";
   if (auto why = integrator.validate(); !why.empty()) return "integrator: " + why;
   return {};
@@ -214,25 +216,43 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           u = u.is_empty() ? b : hull(u, b);
           met |= !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
         }
-        r.tube[static_cast<std::size_t>(i)] = u;
+        Interval& joint = r.tube[static_cast<std::size_t>(i)];  // overlapping restarts: the hull
+        joint = joint.is_empty() ? u : hull(joint, u);
         ++r.n_t;
         r.n_q += met ? 1 : 0;
       }
       return reached;
     };
     if (o.horizon > 0.0) {
-      // A tube of length H from the measured state box every H seconds, each cut into at most
+      // A tube of length H from the measured state box every H seconds (or every restart_every
+      // seconds, from the first sample at or after each restart time), each cut into at most
       // horizon_pieces pieces where it stops short. The restarts are independent: they run in
       // parallel, and are joined in order.
       std::vector<std::pair<int, int>> windows;
-      for (int first = 0; first + 1 < n;) {
+      auto last_of = [&](int first) {
         int last = first + 1;
         while (last + 1 < n &&
                s.t[static_cast<std::size_t>(last + 1)] - s.t[static_cast<std::size_t>(first)] <=
                    o.horizon + 1e-12)
           ++last;
-        windows.emplace_back(first, last);
-        first = last;
+        return last;
+      };
+      if (o.restart_every > 0.0) {
+        const double t0 = s.t.front();
+        for (double t_k = t0;;) {
+          const int first =
+              static_cast<int>(std::lower_bound(s.t.begin(), s.t.end(), t_k - 1e-12) - s.t.begin());
+          if (first + 1 >= n) break;
+          windows.emplace_back(first, last_of(first));
+          // The next restart time after this sample's (restart times t0 + k * restart_every).
+          const double t_first = s.t[static_cast<std::size_t>(first)];
+          double k = std::floor((t_first - t0) / o.restart_every) + 1.0;
+          while (t0 + k * o.restart_every <= t_first + 1e-12) k += 1.0;
+          t_k = t0 + k * o.restart_every;
+        }
+      } else {
+        for (int first = 0; first + 1 < n; first = windows.back().second)
+          windows.emplace_back(first, last_of(first));
       }
       std::vector<std::vector<Piece>> pavings(windows.size());
       tbb::parallel_for(std::size_t{0}, windows.size(), [&](std::size_t w) {
@@ -243,8 +263,10 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
         pavings[w] = pave(integrators, s, np, state, first, last, box, o.horizon_pieces,
                           o.cut_by_share, start, std::numeric_limits<double>::infinity());
       });
+      r.samples = 0;
       for (std::size_t w = 0; w < windows.size(); ++w) {
         const int reached = join(pavings[w], windows[w].first, windows[w].second);
+        r.samples += windows[w].second - windows[w].first;
         ++r.restarts;
         r.pieces = std::max(r.pieces, static_cast<int>(pavings[w].size()));
         if (reached < windows[w].second) ++r.failed_restarts;
@@ -257,8 +279,8 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
                                              o.max_pieces, o.cut_by_share, start, o.max_seconds);
       r.pieces = static_cast<int>(pieces.size());
       r.t_reached = s.t[static_cast<std::size_t>(join(pieces, 0, n - 1))];
+      r.samples = n - 1;
     }
-    r.samples = n - 1;
     r.coverage_percent =
         r.n_t > 0 ? 100.0 * static_cast<double>(r.n_q) / static_cast<double>(r.n_t) : 0.0;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -35,6 +35,10 @@ struct CoverageOptions {
   /// short (1: one tube per restart). The bundled recording's IA box on scenario (a): 341, 365,
   /// 418, 496, 593 of 1272 samples reached with 1, 2, 4, 8, 16 pieces, in 2.2-99 s.
   int horizon_pieces = 4;
+  /// Horizon mode: restart every this many seconds (0: every horizon). Shorter than the horizon,
+  /// the tubes overlap (every control period: the controller's premise, step by step), and each
+  /// sample counts once per tube that should reach it (CoverageResult::samples counts those pairs).
+  double restart_every = 0.0;
   /// Paper mode: cut a piece along the component (parameter or initial state) with the largest
   /// share of its set's width where its tube stopped (sum over states of |sensitivity| x radius
   /// / the state's radius), instead of the relatively widest. The paper's box released at rest
@@ -59,11 +63,15 @@ struct CoverageResult {
   int pieces = 0;           ///< pieces (paper mode; horizon mode: the most of any restart)
   int restarts = 0;         ///< horizon tubes (horizon mode)
   int failed_restarts = 0;  ///< horizon tubes cut short (their samples past the cut not counted)
-  long samples = 0;  ///< samples after the start (N_t / samples: the share the tubes reached)
+  /// Samples after the start (N_t / samples: the share the tubes reached); in horizon mode, the
+  /// (restart, sample) pairs of the restarts' windows (the samples after the start when the
+  /// restarts do not overlap).
+  long samples = 0;
   double horizon = 0.0;
   double seconds = 0.0;
   /// Per sample: time, reading interval of the counted component, and the tube's enclosure of
-  /// it (empty where the tube did not reach), for plots.
+  /// it (empty where the tube did not reach; the hull of the overlapping restarts' boxes), for
+  /// plots.
   std::vector<double> t;
   std::vector<Interval> reading, tube;
 };

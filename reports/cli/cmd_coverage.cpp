@@ -189,6 +189,11 @@ Subcommand add_coverage(CLI::App& root) {
                   "Horizon mode: cut each restart's tube into at most this many pieces where it "
                   "stops short (1: one tube per restart)")
       ->capture_default_str();
+  app->add_option("--restart-every", o->coverage.restart_every,
+                  "Horizon mode: restart every this many seconds instead of every horizon (e.g. "
+                  "the control period 0.016: overlapping tubes, each sample counted once per tube "
+                  "that should reach it)")
+      ->capture_default_str();
   app->add_option_function<std::string>(
          "--cut", [o](const std::string& v) { o->coverage.cut_by_share = v == "share"; },
          "How to cut a piece: along the parameter or initial-state component with the largest "

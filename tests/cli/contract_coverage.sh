@@ -19,6 +19,8 @@ expect 2 "coverage bad fold" -- "$vnmpc" coverage --params paper "$data/scenario
 expect_one_line "coverage bad fold"
 expect 2 "coverage no horizon pieces" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon 0.16 --horizon-pieces 0
 expect_one_line "coverage no horizon pieces"
+expect 2 "coverage restart without horizon" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --restart-every 0.016
+expect_one_line "coverage restart without horizon"
 expect 2 "coverage bad cut" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --cut sideways
 expect_one_line "coverage bad cut"
 # Two pieces cut by share and by relative width: both sound, so 100 % of what they reach.

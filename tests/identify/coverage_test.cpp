@@ -106,6 +106,18 @@ TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
       c.n_q, c.n_t, c.n_t, c.samples, c.failed_restarts, c.restarts);
   EXPECT_EQ(c.n_q, c.n_t);
   EXPECT_GE(c.n_t, c.samples * 99 / 100);
+
+  // Restarting every 0.08 s: the tubes overlap, each sample is counted once per tube that should
+  // reach it (twice, but near the end), and every one of those pairs is covered.
+  o.restart_every = 0.08;
+  const CoverageResult half = coverage(problem, box, o).front();
+  std::printf("[coverage] the same, restarted every 0.08 s: %ld of %ld covered, %d restarts\n",
+              half.n_q, half.n_t, half.restarts);
+  EXPECT_EQ(half.n_q, half.n_t);
+  EXPECT_GE(half.n_t, half.samples * 99 / 100);
+  EXPECT_LE(half.samples, 2 * c.samples);  // measured: 1004 (the last windows end early)
+  EXPECT_GE(half.samples, 18 * c.samples / 10);
+  EXPECT_GE(half.restarts, 2 * c.restarts - 1);
 }
 
 // Horizon mode over a box too wide for one tube per restart: cutting each restart into pieces
