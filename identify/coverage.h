@@ -12,7 +12,8 @@
 // piece covers it; the joint tube reaches as far as its shortest piece, so the pieces that stop
 // first are cut next, along the component with the largest share of their width; the halves run
 // in parallel). Horizon mode: a tube of length H restarted from the measured state box every H
-// seconds (the premise of the NMPC), each cut into pieces the same way where it stops short.
+// seconds, or every restart_every seconds (the premise of the NMPC), each cut into pieces the
+// same way where it stops short.
 
 #include <string>
 #include <vector>
@@ -33,7 +34,7 @@ struct CoverageOptions {
   double max_seconds = 60.0;
   /// Horizon mode: each restart's tube is cut into at most this many pieces where it stops
   /// short (1: one tube per restart). The bundled recording's IA box on scenario (a): 341, 365,
-  /// 418, 496, 593 of 1272 samples reached with 1, 2, 4, 8, 16 pieces, in 2.2-99 s.
+  /// 418, 496, 593 of 1272 samples reached with 1, 2, 4, 8, 16 pieces, in 1.3-88 s.
   int horizon_pieces = 4;
   /// Horizon mode: restart every this many seconds (0: every horizon). Shorter than the horizon,
   /// the tubes overlap (every control period: the controller's premise, step by step), and each
