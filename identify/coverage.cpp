@@ -137,13 +137,9 @@ std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t
   std::vector<std::size_t> pending{0};
   const int workers = std::max(1, tbb::this_task_arena::max_concurrency());
   while (true) {
-    if (pending.size() == 1) {
-      run_piece(*integrators.local(), s, np, state, first, last, pieces[pending.front()]);
-    } else {
-      tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t k) {
-        run_piece(*integrators.local(), s, np, state, first, last, pieces[pending[k]]);
-      });
-    }
+    tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t k) {
+      run_piece(*integrators.local(), s, np, state, first, last, pieces[pending[k]]);
+    });
     pending.clear();
     std::vector<std::size_t> stopped;
     for (std::size_t k = 0; k < pieces.size(); ++k)

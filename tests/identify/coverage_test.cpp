@@ -57,6 +57,28 @@ OeProblem from_rest(const SyntheticRecording& r) {
   return pendulum_oe_problem_from_start({&r.recording}, y0, {0.0, 0.0});
 }
 
+// Sample k of a box: its corner k for k < 2^7 (bit j: the upper end of component j), else a
+// random point.
+std::vector<double> sample_point(const std::vector<Interval>& box, int k, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::vector<double> p;
+  for (std::size_t j = 0; j < box.size(); ++j) {
+    const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
+    p.push_back(box[j].lo() + f * box[j].width());
+  }
+  return p;
+}
+
+// The point state y at sample i - 1 carried to sample i under the centre of that period's input.
+std::vector<double> step_to_sample(const OeProblem& problem, const OeSeries& s, std::size_t i,
+                                   const std::vector<double>& y, const std::vector<double>& p) {
+  PiecewiseConstantInput in;
+  in.dt = 1.0;
+  in.values.emplace_back();
+  for (const Interval& x : s.inputs[i - 1]) in.values.back().push_back(x.mid());
+  return simulate_point(*problem.model, y, p, in, {s.t[i] - s.t[i - 1]}).front();
+}
+
 TEST(Coverage, TheTrueModelsTubeCoversEverySampleOfTheWholeRecording) {
   for (const std::string scenario : {"a"}) {
     const SyntheticRecording r = ideal_recording(scenario);
@@ -158,18 +180,11 @@ TEST(Coverage, HorizonPiecesReachFurtherAndHoldEverySampledTrajectory) {
     std::size_t last = first + 1;
     while (last + 1 < s.t.size() && s.t[last + 1] - s.t[first] <= o.horizon + 1e-12) ++last;
     for (int k = 0; k < 160; ++k) {
-      std::vector<double> p, y;
-      for (std::size_t j = 0; j < box.size(); ++j) {
-        const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
-        p.push_back(box[j].lo() + f * box[j].width());
-      }
+      const std::vector<double> p = sample_point(box, k, rng);
+      std::vector<double> y;
       for (const Interval& x : s.states[first]) y.push_back(x.lo() + u01(rng) * x.width());
       for (std::size_t i = first + 1; i <= last && !four.tube[i].is_empty(); ++i) {
-        PiecewiseConstantInput in;
-        in.dt = 1.0;
-        in.values.emplace_back();
-        for (const Interval& x : s.inputs[i - 1]) in.values.back().push_back(x.mid());
-        y = simulate_point(*problem.model, y, p, in, {s.t[i] - s.t[i - 1]}).front();
+        y = step_to_sample(problem, s, i, y, p);
         ++checked;
         escaped += four.tube[i].contains(y[2]) ? 0 : 1;
       }
@@ -211,20 +226,12 @@ TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthI
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   int checked = 0, escaped = 0;
   for (int k = 0; k < 160; ++k) {
-    std::vector<double> p;
-    for (std::size_t j = 0; j < box.size(); ++j) {
-      const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
-      p.push_back(box[j].lo() + f * box[j].width());
-    }
+    const std::vector<double> p = sample_point(box, k, rng);
     const auto& y0 = s.states.front();
     std::vector<double> y{y0[0].lo() + u01(rng) * y0[0].width(), 0.0,
                           y0[2].lo() + u01(rng) * y0[2].width(), 0.0};
     for (std::size_t i = 1; i < s.t.size() && s.t[i] <= share.t_reached; ++i) {
-      PiecewiseConstantInput in;
-      in.dt = 1.0;
-      in.values.emplace_back();
-      for (const Interval& x : s.inputs[i - 1]) in.values.back().push_back(x.mid());
-      y = simulate_point(*problem.model, y, p, in, {s.t[i] - s.t[i - 1]}).front();
+      y = step_to_sample(problem, s, i, y, p);
       ++checked;
       escaped += share.tube[i].contains(y[2]) ? 0 : 1;
     }
