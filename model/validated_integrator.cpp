@@ -20,6 +20,8 @@ std::string ValidatedIntegratorOptions::validate() const {
   if (thin_order < 2 || thin_order > 40)
     return "expected thin_order in 2..40, got " + std::to_string(thin_order);
   if (apriori_order < 1) return "expected apriori_order >= 1";
+  if (min_order < 0 || min_order == 1 || min_order > 40)
+    return "expected min_order 0 (off) or in 2..40, got " + std::to_string(min_order);
   if (!(affine_max_error_share > 0.0)) return "expected affine_max_error_share > 0";
   if (!(affine_box_reset >= 1.0)) return "expected affine_box_reset >= 1";
   if (jacobian_order < 1) return "expected jacobian_order >= 1";
@@ -468,6 +470,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   };
   double h_prev = options_.max_step;
   double rem_coef_width = 0.0, rem_tol = 1.0;  // the limiting remainder of the last step
+  int rem_order = -1;                          // and its order
+  bool full_order = false;  // this step was rejected at a reduced order: redo it at the full one
   while (st.t < t_end) {
     if (summary.steps >= options_.max_steps)
       return finish(IntegrationStatus::kMaxSteps, "max_steps reached");
@@ -478,13 +482,44 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
       tol[i] = std::max(options_.abs_tol, options_.rel_tol * st.box[i].width());
     }
     const bool thin_now = thin_step(boxh);
-    if (options_.remainder_symbol_steps > 0 && !thin_now) symbolise_remainder();
+    if (options_.remainder_symbol_steps > 0 && !thin_now && !full_order) symbolise_remainder();
     pairs.clear();
     if (options_.product_symbols && !thin_now) ensure_products();
-    const int K = thin_now ? options_.thin_order : options_.order;
     // Point-like sets keep the mean-value form (rounding dominates there, and the interval
     // Jacobian of a point is tight); wider sets use the affine flow.
     bool affine = options_.affine && !thin_now;
+    bool have_centre = false;
+    const int K_full = thin_now ? options_.thin_order : options_.order;
+    int K = K_full;
+    if (!thin_now && !full_order && options_.min_order > 1 && options_.min_order < K) {
+      // The least order whose step-size rule (choose_step, on the centre trajectory's
+      // coefficients) allows the step the interval and max_step allow, at a sixteenth of the
+      // tolerance: the remainder is taken over the a-priori box, wider than the centre, and up to
+      // 4 tol of it is accepted. h_prev is left out of the cap: a lower order must not shorten
+      // the steps that then lower it again. A step whose remainder is too wide at a reduced
+      // order is redone at the full order rather than shortened (below).
+      ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
+      have_centre = true;
+      const double cap = std::min(options_.max_step, remaining);
+      constexpr double margin = 1.0 / 16.0;
+      auto allows = [&](int k) {
+        for (int i = 0; i < n; ++i) {
+          for (int kk : {k, k - 1}) {
+            const double c = mag_or_zero(ws_->center.coef(i, kk));
+            if (c > 0.0 && 0.7 * std::pow(tol[i] * margin / c, 1.0 / kk) < cap) return false;
+          }
+        }
+        return true;
+      };
+      for (int k = options_.min_order; k < K; ++k) {
+        if (allows(k)) {
+          K = k;
+          break;
+        }
+      }
+    }
+    if (K != rem_order) rem_coef_width = 0.0;  // the last remainder predicts this order's only
+    rem_order = K;
     // Step size from the decay of the centre trajectory's Taylor coefficients: from the point
     // pass (mean-value form, which needs it anyway) or from the affine forms' centres.
     double h = 0.0;
@@ -502,7 +537,6 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         h = std::min(h, 0.9 * std::pow(rem_tol / rem_coef_width, 1.0 / (K + 1)));
       h = std::max(h, std::min(options_.min_step, remaining));
     };
-    bool have_centre = false;
     auto centre_pass = [&] {
       if (have_centre) return;
       ws_->center.run(yc.data(), u_hat.data(), p_hat.data(), K);
@@ -655,7 +689,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         choose_step(affine_centre);
       }
     } else {
-      if (!have_centre) {  // the affine pass failed
+      if (!(h > 0.0)) {  // the affine pass failed: no step chosen yet
         centre_pass();
         choose_step(centre_magnitude);
       }
@@ -742,15 +776,21 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
           break;
         }
         ++summary.rejected_steps;
+        if (K < K_full) break;  // redone at the full order
         // The remainder scales like h^(K+1): aim just below the tolerance.
         const double factor = std::clamp(0.9 * std::pow(1.0 / worst, 1.0 / (K + 1)), 0.1, 0.9);
         h = std::max(h * factor, options_.min_step);
         continue;
       }
-      ++summary.rejected_steps;
+      ++summary.rejected_steps;  // the a-priori enclosure (order q, whatever K) failed
       if (h <= options_.min_step) break;
       h = std::max(0.5 * h, options_.min_step);
     }
+    if (!accepted && K < K_full && h > options_.min_step) {  // the remainder, at a reduced order
+      full_order = true;
+      continue;
+    }
+    full_order = false;
     if (!accepted) {
       return finish(IntegrationStatus::kStepSizeUnderflow,
                     "no a-priori enclosure could be validated with a step of " +
@@ -996,6 +1036,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     }
     st.box = next;
     ++summary.steps;
+    if (K < K_full) ++summary.reduced_order_steps;
     bool left = false;
     if (keep_inside) {
       for (int i = 0; i < n; ++i) left |= !step.all[i].subset((*keep_inside)[i]);

@@ -34,6 +34,17 @@ namespace vnmpc {
 struct ValidatedIntegratorOptions {
   /// Taylor order K (2..40).
   int order = 15;
+  /// Wide steps take the least order in [min_order, order] at which the centre trajectory's
+  /// Taylor coefficients allow the longest step the interval and max_step allow (the step-size
+  /// rule below, at that order, with a margin), so that steps the input grid keeps short (a
+  /// recording's 2 ms sample periods) do not pay for terms of order 15: the affine pass costs
+  /// about K^2 / 2 products of forms per product node. A step whose remainder is too wide at a
+  /// reduced order is redone at `order`. 0, or >= order: always `order` (the default). Output
+  /// error and coverage use 6 (OutputErrorOptions::default_integrator): the same boxes and tubes
+  /// in half the time or less. Where steps are free to grow it gains nothing (docs/simulation.md,
+  /// item 6): B2's end width in y2 730 -> 909, B3 0.81 -> 1.14 ms, the closed-loop test's
+  /// 10,017 steps 9704 -> 9633 proved.
+  int min_order = 0;
   /// Taylor order for point-like steps (the set, the parameter box and the input box all
   /// narrower than jacobian_split_width, relative for parameters): there rounding, not
   /// overestimation, makes the width, and the longer steps of a higher order round less.
@@ -134,7 +145,8 @@ struct ValidatedIntegratorSummary {
   double t_reached = 0.0;
   int steps = 0;
   int rejected_steps = 0;
-  int mean_value_steps = 0;  ///< wide steps done in the mean-value form (see Options::affine)
+  int mean_value_steps = 0;     ///< wide steps done in the mean-value form (see Options::affine)
+  int reduced_order_steps = 0;  ///< wide steps taken below Options::order (Options::min_order)
   double seconds = 0.0;
   std::string message;
   bool ok() const { return status == IntegrationStatus::kCompleted; }

@@ -177,6 +177,7 @@ ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
 
 ValidatedIntegratorOptions GuaranteedObserver::integrator_options(ValidatedIntegratorOptions o) {
   o.product_symbols = false;
+  o.min_order = 0;
   return o;
 }
 

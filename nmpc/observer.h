@@ -62,7 +62,9 @@ class GuaranteedObserver {
   /// The observer's integrator settings: `o` without product symbols. The corrected set, with
   /// its contracted symbols, is carried to the next step; that is sound for symbols that stand
   /// for fixed quantities (parameters, inputs, frozen remainders), not for a product symbol
-  /// e_s e_t whose factors were contracted (its normalisation would change under it).
+  /// e_s e_t whose factors were contracted (its normalisation would change under it). And at the
+  /// full Taylor order (min_order 0), as the controller: reduced orders in both proved 9633 of
+  /// the closed-loop test's 10,017 steps instead of 9704, in 170 s instead of 137 s.
   static ValidatedIntegratorOptions integrator_options(ValidatedIntegratorOptions o);
 
  private:

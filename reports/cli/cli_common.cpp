@@ -152,6 +152,11 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& fl
 
 void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& options) {
   app.add_option("--order", options.order, "Taylor order (wide sets)")->capture_default_str();
+  app.add_option("--min-order", options.min_order,
+                 "Wide steps take the least order from this one up to --order whose step-size "
+                 "rule allows the step the input grid allows, or --order where a reduced order's "
+                 "step is rejected (0: always --order)")
+      ->capture_default_str();
   app.add_option_function<std::string>(
          "--flow", [&options](const std::string& flow) { options.affine = flow == "affine"; },
          "Flow over wide sets: affine (affine forms in the symbols) or mean-value (interval "

@@ -389,6 +389,52 @@ TEST(ValidatedIntegrator, FoldingTheSmallestSymbolIsSoundAndCarriesTheTubeFurthe
   EXPECT_LT(reached[0], 0.75 * t_end);  // measured: 1.09 s
 }
 
+// min_order: on a recording's sample grid (the input held per 2 ms period, uncertain by
+// +-0.002 N m, as in output error and coverage) most steps need far fewer Taylor terms than
+// order 15. The reduced orders must be sound and give the same tube.
+TEST(ValidatedIntegrator, ReducedOrdersOnTheSampleGridAreSoundAndAsTight) {
+  FurutaPendulum model;
+  const auto box = scaled(paper_parameters().values, 0.05);
+  const std::vector<Interval> y0{Interval(-0.001, 0.001), Interval(-0.05, 0.05),
+                                 Interval(-1.746, -1.744), Interval(-0.05, 0.05)};
+  const double dt = 0.002, t_end = 0.5;
+  std::vector<std::vector<Interval>> inputs;
+  for (int j = 0; j < static_cast<int>(t_end / dt); ++j) {
+    const double u = 0.3 * std::sin(12.0 * j * dt);
+    inputs.push_back({Interval(u - 0.002, u + 0.002)});
+  }
+  std::vector<Interval> end[2];
+  int reduced[2] = {0, 0}, steps[2] = {0, 0};
+  long trajectories = 0;
+  for (int adaptive = 0; adaptive < 2; ++adaptive) {
+    ValidatedIntegratorOptions o;
+    o.min_step = 1e-7;
+    o.remainder_symbol_steps = 16;
+    o.min_order = adaptive ? 6 : 0;
+    ValidatedIntegrator integrator(model, o);
+    SetState st = integrator.initial(y0, box, 0.0, true);
+    for (std::size_t j = 0; j < inputs.size(); ++j) {
+      const auto s = integrator.advance(st, box, inputs[j], std::min(t_end, (j + 1) * dt));
+      reduced[adaptive] += s.reduced_order_steps;
+      steps[adaptive] += s.steps;
+      ASSERT_TRUE(s.ok()) << s.brief_report();
+    }
+    end[adaptive] = st.box;
+    check_case(model,
+               {adaptive ? "grid/min-order" : "grid/order-15", y0, box, inputs, dt, t_end, 300}, o,
+               trajectories, true);
+  }
+  std::printf("[min-order] %d of %d steps below order 15; end widths (order 15 / adaptive):",
+              reduced[1], steps[1]);
+  for (std::size_t i = 0; i < end[0].size(); ++i) {
+    std::printf(" %.4g/%.4g", end[0][i].width(), end[1][i].width());
+    EXPECT_LE(end[1][i].width(), 1.02 * end[0][i].width()) << "y" << i + 1;
+  }
+  std::printf("\n");
+  EXPECT_EQ(reduced[0], 0);
+  EXPECT_GE(reduced[1], steps[1] / 2);
+}
+
 TEST(ValidatedIntegrator, PartitioningTightensTheConstantInputCase) {
   FurutaPendulum model;
   for (const auto& p : benchmark_problems()) {
