@@ -34,7 +34,7 @@ struct CoverageOptions {
   double max_seconds = 60.0;
   /// Horizon mode: each restart's tube is cut into at most this many pieces where it stops
   /// short (1: one tube per restart). The bundled recording's IA box on scenario (a): 341, 365,
-  /// 418, 496, 593 of 1272 samples reached with 1, 2, 4, 8, 16 pieces, in 1.3-88 s.
+  /// 418, 494, 592 of 1272 samples reached with 1, 2, 4, 8, 16 pieces, in 0.96-41 s.
   int horizon_pieces = 4;
   /// Horizon mode: restart every this many seconds (0: every horizon). Shorter than the horizon,
   /// the tubes overlap (every control period: the controller's premise, step by step), and each

@@ -38,7 +38,8 @@ ValidatedIntegratorOptions OutputErrorOptions::default_integrator() {
   ValidatedIntegratorOptions o;
   o.min_step = 1e-7;
   // Steps end at every sample (the input is held per sample period), where order 6 suffices:
-  // the 1 kHz identification recording's output error 2x faster, the same box to 1e-13.
+  // the 1 kHz identification recording's output error 2x faster, every bound within 5e-10 of
+  // its width (docs/simulation.md, item 6).
   o.min_order = 6;
   return o;
 }
