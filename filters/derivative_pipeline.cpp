@@ -197,6 +197,62 @@ DerivativeEstimate estimate_once(const Recording& rec, const DerivativePipelineO
     };
     joint(rec.y1, rec.meta.angle_error_y1(), rec.meta.angle_offset_y1(), out.y1);
     joint(rec.y3, rec.meta.angle_error_y3(), rec.meta.angle_offset_y3(), out.y3);
+    {
+      // The input as an acceleration (InputCheck): its integrals, exact for values held on
+      // [t_i, t_i+1), through the dq and ddq chains, against the speed at t_i and the hull of the
+      // accelerations either side of t_i.
+      const double h = 1.0 / fs;
+      std::vector<double> x(static_cast<std::size_t>(n), 0.0), speed(x);
+      for (std::size_t i = 0; i + 1 < x.size(); ++i) {
+        const double u = rec.input[begin + static_cast<int>(i)];
+        x[i + 1] = x[i] + speed[i] * h + 0.5 * u * h * h;
+        speed[i + 1] = speed[i] + u * h;
+      }
+      const std::vector<double> b = apply_fir_zero_phase(d, sosfiltfilt(sos, x));
+      const std::vector<double> c = apply_fir_zero_phase(d, b);
+      const auto mb = local_max(b, margin, n - margin, w), mc = local_max(c, margin, n - margin, w);
+      InputCheck& ic = out.input_check;
+      for (int i = margin; i < n - margin; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        const double miss_dq = std::fabs(b[k] - speed[k]) - (o.rel_dq * mb[k] + o.abs_dq);
+        const bool refuted_dq = miss_dq > 1e-12 * (1.0 + mb[k]);
+        ic.at_dq.push_back(refuted_dq ? 1 : 0);
+        if (refuted_dq) {
+          ++ic.refuted_dq;
+          ic.worst_miss_dq = std::max(ic.worst_miss_dq, miss_dq);
+        }
+        const double now = rec.input[begin + i], before = rec.input[begin + i - 1];
+        ic.scale = std::max(ic.scale, std::fabs(now));
+        const double allow = o.rel_ddq * mc[k] + o.abs_ddq + rec.meta.input_uncertainty;
+        const double miss =
+            std::max(std::min(now, before) - c[k], c[k] - std::max(now, before)) - allow;
+        const bool refuted = miss > 1e-12 * (1.0 + ic.scale);
+        ic.at.push_back(refuted ? 1 : 0);
+        if (refuted) {
+          ++ic.refuted;
+          ic.worst_miss = std::max(ic.worst_miss, miss);
+        }
+      }
+      // A miss at one sample means out-of-band content around it: the samples within the
+      // allowance's window (+-w) are refuted too (on a white-noise input, single samples where
+      // the chain's error happens to cross zero pass the test; 64 of 1533 truly violated
+      // samples did at 500 Hz).
+      for (auto* flags : {&ic.at, &ic.at_dq}) {
+        const std::size_t m = static_cast<std::size_t>(n - 2 * margin);
+        std::vector<unsigned char>& f = *flags;
+        const std::size_t off = f.size() - m;  // this segment's samples
+        std::vector<unsigned char> dilated(m, 0);
+        for (std::size_t i = 0; i < m; ++i) {
+          if (f[off + i] == 0) continue;
+          const std::size_t lo =
+              i >= static_cast<std::size_t>(w) ? i - static_cast<std::size_t>(w) : 0;
+          const std::size_t hi = std::min(m, i + static_cast<std::size_t>(w) + 1);
+          std::fill(dilated.begin() + static_cast<long>(lo),
+                    dilated.begin() + static_cast<long>(hi), 1);
+        }
+        std::copy(dilated.begin(), dilated.end(), f.begin() + static_cast<long>(off));
+      }
+    }
     for (int i = margin; i < n - margin; ++i) {
       out.t.push_back(rec.t[begin + i]);
       out.index.push_back(begin + i);

@@ -65,6 +65,32 @@ struct BandCheck {
   double worst_miss = 0.0;  ///< the gap between the two intervals there (rad)
 };
 
+/// The recorded input's check of the acceleration bounds. The arm's acceleration follows the
+/// torque directly (M ddq = tau + terms of the angles and speeds), so an input with content above
+/// the band refutes the band assumption of ddq even where the angles pass BandCheck (they are
+/// the acceleration integrated twice): a white-noise voltage held per sample at 500 Hz gave
+/// acceleration bounds that excluded the true parameters by 1.7x in mu2. The check runs the ddq
+/// chain on the input's exact double integral (held values) and counts the samples where the
+/// result, widened by the ddq bound's own allowance (rel_ddq x its local maximum + abs_ddq),
+/// misses the hull of the two held values at that instant. Like BandCheck it only catches misses.
+struct InputCheck {
+  int refuted = 0;          ///< samples where the input refutes the acceleration bounds
+  double worst_miss = 0.0;  ///< the widest miss, in input units
+  double scale = 0.0;       ///< the largest |input| (for messages)
+  /// Per kept sample (DerivativeEstimate::t): 1 where refuted.
+  std::vector<unsigned char> at;
+  /// The same for the speed bounds: the input's single integral (exact at t_i) against the dq
+  /// chain on its double integral, widened by rel_dq x the local maximum + abs_dq.
+  int refuted_dq = 0;
+  double worst_miss_dq = 0.0;  ///< in input units x s
+  std::vector<unsigned char> at_dq;
+  /// Whether the speed bounds of kept sample k stand (the input did not refute them), and the
+  /// speed and acceleration bounds both. Consumers leave the others out: the IDM rows, the
+  /// integrated rows' windows, and output error's and coverage's tube starts.
+  bool speed_ok(std::size_t k) const { return at_dq.empty() || at_dq[k] == 0; }
+  bool acceleration_ok(std::size_t k) const { return speed_ok(k) && (at.empty() || at[k] == 0); }
+};
+
 struct JointEstimate {
   std::vector<Interval> q, dq, ddq;
   BandCheck check;
@@ -75,10 +101,11 @@ struct DerivativeEstimate {
   std::vector<int> index;  ///< their indices in the recording
   JointEstimate y1, y3;
   std::vector<Interval> input;  ///< the recorded input with its uncertainty
-  int dropped = 0;              ///< samples dropped near segment ends
-  int segments = 0;             ///< uniform segments filtered
-  double fs = 0.0;              ///< sampling rate (Hz) of the (first) segment
-  double cutoff_hz = 0.0;       ///< the Butterworth cut-off used there (Hz)
+  InputCheck input_check;
+  int dropped = 0;         ///< samples dropped near segment ends
+  int segments = 0;        ///< uniform segments filtered
+  double fs = 0.0;         ///< sampling rate (Hz) of the (first) segment
+  double cutoff_hz = 0.0;  ///< the Butterworth cut-off used there (Hz)
   /// Automatic cut-offs the readings refuted before `cutoff_hz` was chosen (Hz), in order.
   std::vector<double> refuted_cutoffs;
   /// Quantisation gains ||g||_1 of q, dq, ddq (dimensionless, 1/s, 1/s^2).

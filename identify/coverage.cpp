@@ -233,11 +233,17 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           ++last;
         return last;
       };
+      // A restart needs a state box the filters' speed bounds hold (OeSeries::startable): it
+      // starts at the first such sample at or after its time.
+      auto startable_from = [&](int first) {
+        while (first < n && !s.can_start(static_cast<std::size_t>(first))) ++first;
+        return first;
+      };
       if (o.restart_every > 0.0) {
         const double t0 = s.t.front();
         for (double t_k = t0;;) {
-          const int first =
-              static_cast<int>(std::lower_bound(s.t.begin(), s.t.end(), t_k - 1e-12) - s.t.begin());
+          const int first = startable_from(static_cast<int>(
+              std::lower_bound(s.t.begin(), s.t.end(), t_k - 1e-12) - s.t.begin()));
           if (first + 1 >= n) break;
           windows.emplace_back(first, last_of(first));
           // The next restart time after this sample's (restart times t0 + k * restart_every).
@@ -247,7 +253,8 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           t_k = t0 + k * o.restart_every;
         }
       } else {
-        for (int first = 0; first + 1 < n; first = windows.back().second)
+        for (int first = startable_from(0); first + 1 < n;
+             first = startable_from(windows.back().second))
           windows.emplace_back(first, last_of(first));
       }
       std::vector<std::vector<Piece>> pavings(windows.size());
@@ -269,12 +276,18 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       }
       r.t_reached = r.t_end;
     } else {
+      // From the first sample whose state box the filters' speed bounds hold (the earlier ones
+      // are not counted).
+      int first = 0;
+      while (first + 1 < n && !s.can_start(static_cast<std::size_t>(first))) ++first;
       std::vector<Interval> whole(params);
-      whole.insert(whole.end(), s.states.front().begin(), s.states.front().end());
-      const std::vector<Piece> pieces = pave(integrators, s, np, state, 0, n - 1, whole,
+      const auto& y0 = s.states[static_cast<std::size_t>(first)];
+      whole.insert(whole.end(), y0.begin(), y0.end());
+      r.t_start = s.t[static_cast<std::size_t>(first)];
+      const std::vector<Piece> pieces = pave(integrators, s, np, state, first, n - 1, whole,
                                              o.max_pieces, o.cut_by_share, start, o.max_seconds);
       r.pieces = static_cast<int>(pieces.size());
-      r.t_reached = s.t[static_cast<std::size_t>(join(pieces, 0, n - 1))];
+      r.t_reached = s.t[static_cast<std::size_t>(join(pieces, first, n - 1))];
       r.samples = n - 1;
     }
     r.coverage_percent =

@@ -41,7 +41,8 @@ struct PendulumIdmGraph {
 
 }  // namespace
 
-void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, IdmData& data) {
+void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, IdmData& data,
+                         bool every_sample) {
   static const PendulumIdmGraph idm;  // immutable after construction
   if (data.param_names.empty()) {
     for (const auto& v : FurutaPendulumDynamics::params()) data.param_names.push_back(v.name);
@@ -53,6 +54,7 @@ void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, Id
   internal::TaylorEvaluator::Seeds seeds{{-1, -1, -1, -1, -1, -1}, {-1}, {0, 1, 2, 3, 4, 5, 6}};
   const std::vector<Interval> zero(7, Interval(0.0));
   for (std::size_t k = 0; k < est.t.size(); ++k) {
+    if (!every_sample && !est.input_check.acceleration_ok(k)) continue;
     const Interval y[6] = {est.y1.q[k],  est.y1.dq[k],  est.y3.q[k],
                            est.y3.dq[k], est.y1.ddq[k], est.y3.ddq[k]};
     Interval ym[6];

@@ -46,7 +46,10 @@ struct IdmData {
 /// through the paper's eq. (3) for motor speed.
 std::vector<Interval> measured_torque(const Recording& rec, const DerivativeEstimate& est);
 
-/// IDM rows of the Furuta pendulum for one filtered recording.
-void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, IdmData& data);
+/// IDM rows of the Furuta pendulum for one filtered recording: none at the samples whose speed
+/// or acceleration bounds the input refutes (InputCheck), unless `every_sample` (least squares,
+/// which takes the centres and no bound).
+void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, IdmData& data,
+                         bool every_sample = false);
 
 }  // namespace vnmpc

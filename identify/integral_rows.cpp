@@ -114,6 +114,13 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
         ac2[i] = est.y3.ddq[k0 + i].mag();
       }
     }
+    // Windows holding a sample whose speed or acceleration bounds the input refutes
+    // (InputCheck) are left out: their error terms and speed products rest on those bounds.
+    std::vector<std::size_t> refuted_before(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      refuted_before[i + 1] =
+          refuted_before[i] +
+          (k0 != std::string::npos && !est.input_check.acceleration_ok(k0 + i) ? 1 : 0);
     const double m_up = options.margin * (1.0 + 1e-12);
     const double h_mean = (s.t.back() - s.t.front()) / static_cast<double>(n - 1);
     for (std::size_t w = 0; w < options.windows.size(); ++w) {
@@ -124,6 +131,7 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           1, static_cast<std::size_t>(std::llround(options.stride * 2.0 * k)));
       for (std::size_t a = 0; a + 2 * k < n; a += step) {
         const std::size_t m = a + k, b = a + 2 * k;
+        if (refuted_before[b + 1] != refuted_before[a]) continue;
         const Interval t_l = Interval(s.t[m]) - Interval(s.t[a]);
         const Interval t_r = Interval(s.t[b]) - Interval(s.t[m]);
         const Interval inv_l = Interval(1.0) / t_l, inv_r = Interval(1.0) / t_r;

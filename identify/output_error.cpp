@@ -148,6 +148,8 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
       if (q1.is_empty()) q1 = r1;
       if (q3.is_empty()) q3 = r3;
       s.states.push_back({q1, est.y1.dq[k], q3, est.y3.dq[k]});
+      if (!est.input_check.at_dq.empty())
+        s.startable.push_back(est.input_check.speed_ok(k) ? 1 : 0);
     }
     flush();
   }
@@ -190,9 +192,14 @@ namespace internal {
 std::vector<OeWindow> make_windows(const OeProblem& problem, double seconds) {
   std::vector<OeWindow> out;
   for (std::size_t s = 0; s < problem.series.size(); ++s) {
-    const auto& t = problem.series[s].t;
+    const OeSeries& series = problem.series[s];
+    const auto& t = series.t;
     std::size_t first = 0;
     while (first + 1 < t.size()) {
+      if (!series.can_start(first)) {  // the next sample whose state box may start a tube
+        ++first;
+        continue;
+      }
       std::size_t last = first + 1;
       while (last + 1 < t.size() && t[last + 1] - t[first] <= seconds + 1e-12) ++last;
       out.push_back({static_cast<int>(s), static_cast<int>(first), static_cast<int>(last)});

@@ -41,6 +41,10 @@ struct OeSeries {
   std::vector<std::vector<Interval>> readings;  ///< per sample: an interval per measured state
   std::vector<std::vector<Interval>> inputs;    ///< per sample: the input box on [t_i, t_i+1)
   std::vector<std::vector<Interval>> states;    ///< per sample: a box holding the whole state
+  /// Per sample: 0 where the state box may not start a tube (the input refutes the filters'
+  /// speed bounds there, InputCheck); empty: every sample may.
+  std::vector<unsigned char> startable;
+  bool can_start(std::size_t i) const { return startable.empty() || startable[i] != 0; }
 };
 
 struct OeProblem {

@@ -42,8 +42,12 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   s.sivia.polytope_hull = s.contractor == "lp";
   IdentificationResult r;
   IdmData& data = r.data;
-  for (std::size_t i = 0; i < recs.size(); ++i) append_pendulum_idm(recs[i], ests[i], data);
-  r.lsmi = lsmi_pendulum(data);
+  IdmData every;  // least squares: the centres of every sample (InputCheck concerns the bounds)
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    append_pendulum_idm(recs[i], ests[i], data);
+    append_pendulum_idm(recs[i], ests[i], every, true);
+  }
+  r.lsmi = lsmi_pendulum(every);
   const LsmiResult& lsmi = r.lsmi;
   progress("identify: LSMI " + lsmi.report);
   // The integrated equations of motion: rows from the angles themselves (after least squares,

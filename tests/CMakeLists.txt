@@ -21,10 +21,12 @@ vnmpc_test(csv_table_test SOURCES filters/csv_table_test.cpp LIBS vnmpc::filters
 vnmpc_test(butterworth_test SOURCES filters/butterworth_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)
 target_compile_definitions(butterworth_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/filters/fixtures")
 vnmpc_test(derivative_pipeline_test SOURCES filters/derivative_pipeline_test.cpp LIBS vnmpc::filters)
-target_compile_definitions(derivative_pipeline_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+target_compile_definitions(derivative_pipeline_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  VNMPC_INPUT_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/identify/fixtures")
 vnmpc_test(synthetic_plant_test SOURCES filters/synthetic_plant_test.cpp LIBS vnmpc::filters)
 vnmpc_test(identify_test SOURCES identify/identify_test.cpp LIBS vnmpc::identify)
-target_compile_definitions(identify_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+target_compile_definitions(identify_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/identify/fixtures")
 vnmpc_test(output_error_test SOURCES identify/output_error_test.cpp LIBS vnmpc::identify)
 vnmpc_test(integral_rows_test SOURCES identify/integral_rows_test.cpp LIBS vnmpc::identify)
 target_compile_definitions(integral_rows_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -59,7 +59,7 @@ void run_controller_bench(const std::vector<std::string>& names, const Controlle
     const Recording rec = read_recording(o.data_dir + "/identification.csv");
     const DerivativeEstimate est = estimate_derivatives(rec);
     IdmData data;
-    append_pendulum_idm(rec, est, data);
+    append_pendulum_idm(rec, est, data, true);  // least squares: every sample
     const LsmiResult r = lsmi_pendulum(data);
     for (double v : r.p) lsmi_point.push_back(Interval(v));
   };

@@ -22,6 +22,25 @@ void status(const std::string& line) {
 
 void set_quiet(bool quiet) { g_quiet = quiet; }
 
+namespace {
+
+// The input's check (InputCheck), said once the readings' check passed.
+void report_input_check(const Recording& rec, const DerivativeEstimate& est) {
+  if (const InputCheck& ic = est.input_check; ic.refuted > 0 || ic.refuted_dq > 0) {
+    const std::size_t n = est.t.size();
+    std::size_t left = 0;
+    for (std::size_t k = 0; k < n; ++k) left += est.input_check.acceleration_ok(k) ? 0 : 1;
+    status(rec.source + ": the input has content above the filters' band (as an acceleration, " +
+           reports::fmt(ic.worst_miss, 3) + " beyond the bound's allowance, the input reaching " +
+           reports::fmt(ic.scale, 3) + "), so the speed and acceleration bounds do not hold at " +
+           std::to_string(left) + " of " + std::to_string(n) +
+           " samples (misses and their neighbours): no guaranteed row, window or tube starts "
+           "there; least squares keeps them");
+  }
+}
+
+}  // namespace
+
 void require_band_check(const Recording& rec, const DerivativeEstimate& est) {
   struct Joint {
     const JointEstimate* estimate;
@@ -47,6 +66,7 @@ void require_band_check(const Recording& rec, const DerivativeEstimate& est) {
       status(rec.source + ": the readings refute the filters' bounds at cut-off " + refuted +
              " Hz; using " + reports::fmt(est.cutoff_hz, 3) + " Hz");
     }
+    report_input_check(rec, est);
     return;
   }
   const BandCheck& c = worst->estimate->check;

@@ -202,6 +202,19 @@ StageResult filter_stage(const DemoData& d, reports::OutputSet& out,
     fig.series.push_back(mid);
     out.add(dir / "filter_dy3.png", to_bytes(reports::render_png(fig)));
   }
+  // The input's check over every recording of the demo.
+  std::size_t samples = 0, refuted = 0;
+  int files_refuted = 0;
+  for (const auto* set : {&d.train, &d.validation}) {
+    for (const Recording& rec : *set) {
+      const DerivativeEstimate e = estimate_derivatives(rec);
+      std::size_t here = 0;
+      for (std::size_t k = 0; k < e.t.size(); ++k) here += e.input_check.acceleration_ok(k) ? 0 : 1;
+      samples += e.t.size();
+      refuted += here;
+      files_refuted += here > 0 ? 1 : 0;
+    }
+  }
   std::ostringstream md;
   md << "8th-order Butterworth (zero phase, equal to scipy's sosfiltfilt to 2e-14), then a "
         "Parks-McClellan differentiator (its length from the sampling rate: the gain on a 1-3 Hz "
@@ -209,7 +222,11 @@ StageResult filter_stage(const DemoData& d, reports::OutputSet& out,
         "quantisation bound (propagated through the filters) plus the declared approximation "
         "allowance, which assumes no motion above half the cut-off; every recording is checked "
         "against its own readings, which refute a bound that misses them (the cut-off then "
-        "rises).\n\n"
+        "rises), and against its recorded input, which refutes the speed and acceleration bounds "
+        "where it has content above the band (a voltage held per sample): no guaranteed row or "
+        "tube starts at those samples. Here the input refutes "
+     << refuted << " of " << samples << " samples, in " << files_refuted << " of "
+     << d.train.size() + d.validation.size() << " recordings.\n\n"
      << reports::markdown_table(
             {"recording", "rate, cut-off, differentiator", "samples kept", "dropped at ends",
              "median w(y3)", "median w(dy3)", "median w(ddy3)", "quantisation gains q, dq, ddq"},

@@ -47,7 +47,9 @@ int run_filter(const FilterOptions& o) {
     for (const char* k : {"q", "dq", "ddq"})
       csv << ',' << j << '_' << k << ',' << j << '_' << k << "_lo," << j << '_' << k << "_hi";
   }
-  csv << ",tau,tau_lo,tau_hi\n";
+  // bounds_held: 1 where the input does not refute the speed and acceleration bounds
+  // (InputCheck), 0 where it does (those bounds are not guaranteed there).
+  csv << ",tau,tau_lo,tau_hi,bounds_held\n";
   for (std::size_t k = 0; k < e.t.size(); ++k) {
     csv << reports::fmt(e.t[k], 17);
     for (const JointEstimate* j : {&e.y1, &e.y3}) {
@@ -56,7 +58,7 @@ int run_filter(const FilterOptions& o) {
     }
     // The input as torque, through the actuator model on the interval arm speed.
     const Interval tau = actuator_torque(rec.meta, e.input[k], e.y1.dq[k]);
-    csv << ',' << bound_cells(tau) << '\n';
+    csv << ',' << bound_cells(tau) << ',' << (e.input_check.acceleration_ok(k) ? 1 : 0) << '\n';
   }
   reports::OutputSet out({o.input});
   out.add(o.out, csv.str());

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "filters/csv_table.h"
 #include "filters/synthetic_plant.h"
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
@@ -238,6 +239,60 @@ TEST(DerivativePipeline, BandCheckPassesAtTheDefaultCutoffAndCatchesALowOne) {
       "at least %.3f %% of their q, dq bounds); at 6 Hz on the identification experiment "
       "%d y1 samples miss, the widest by %.1f counts\n",
       recordings, worst_coverage, c.refuted, c.worst_miss / count);
+}
+
+// Held voltages that the filters' band does not hold, simulated by scipy
+// (tests/identify/make_white_noise.py, with the true states and the one-sided accelerations at
+// each sample): the bounds break, and the input's check must flag every sample where they do.
+TEST(DerivativePipeline, TheInputFlagsEverySampleWhoseBoundsAHeldWhiteNoiseBreaks) {
+  for (const char* name : {"white_noise_100hz", "white_noise_500hz", "steps_500hz"}) {
+    const std::string path = std::string(VNMPC_INPUT_FIXTURES) + "/" + name;
+    const Recording rec = load_recording(path + ".csv", "spec");
+    const CsvTable truth = read_csv(path + ".states.csv");
+    const DerivativeEstimate e = estimate_derivatives(rec);
+    ASSERT_EQ(e.input_check.at.size(), e.t.size());
+    const auto col = [&](const char* c) { return static_cast<std::size_t>(truth.column(c)); };
+    int violated = 0, missed = 0, flagged = 0;
+    for (std::size_t k = 0; k < e.t.size(); ++k) {
+      const auto& row = truth.rows[static_cast<std::size_t>(e.index[k])];
+      ASSERT_NEAR(row[col("t")], e.t[k], 1e-9);
+      bool bad = false;
+      const JointEstimate* joints[] = {&e.y1, &e.y3};
+      const char* speeds[] = {"y2", "y4"};
+      const char* before[] = {"ddy1_before", "ddy3_before"};
+      const char* after[] = {"ddy1_after", "ddy3_after"};
+      for (int j = 0; j < 2; ++j) {
+        bad |= !joints[j]->dq[k].contains(row[col(speeds[j])]);
+        // The true acceleration at a switch is one of the two one-sided values.
+        bad |= !joints[j]->ddq[k].contains(row[col(before[j])]) &&
+               !joints[j]->ddq[k].contains(row[col(after[j])]);
+      }
+      const bool held = e.input_check.acceleration_ok(k);
+      violated += bad ? 1 : 0;
+      flagged += held ? 0 : 1;
+      missed += bad && held ? 1 : 0;
+    }
+    std::printf(
+        "[figure] %s: bounds broken at %d of %zu samples, %d flagged by the input, %d "
+        "broken and not flagged\n",
+        name, violated, e.t.size(), flagged, missed);
+    if (std::string(name) == "steps_500hz") {
+      // Out-of-band content only around the switches: most samples keep their bounds. (7 samples
+      // of a fast pendulum swing break the ddq bound's 4 % allowance without any switch nearby:
+      // the motion's own band, which the readings cannot check; their rows still hold the truth,
+      // tests/identify/identify_test.cpp.)
+      EXPECT_LT(flagged, static_cast<int>(e.t.size()) / 3);
+      EXPECT_LE(missed, 7);
+    } else {
+      EXPECT_GT(violated, static_cast<int>(e.t.size()) / 3);  // the bounds do break
+      EXPECT_EQ(missed, 0);
+    }
+  }
+  // A smooth input leaves every sample's bounds alone.
+  const Truth smooth = synthetic(500.0, 4.0, 8192.0);
+  const DerivativeEstimate e = estimate_derivatives(smooth.rec);
+  EXPECT_EQ(e.input_check.refuted, 0);
+  EXPECT_EQ(e.input_check.refuted_dq, 0);
 }
 
 }  // namespace

@@ -12,8 +12,11 @@
 #include "filters/derivative_pipeline.h"
 #include "filters/synthetic_plant.h"
 #include "identify/idm_data.h"
+#include "identify/integral_rows.h"
 #include "identify/lsmi.h"
 #include "identify/sivia.h"
+#include "model/furuta_pendulum.h"
+#include "model/parameter_set.h"
 
 namespace vnmpc {
 namespace {
@@ -158,6 +161,42 @@ TEST(Identify, InconsistentDataIsAnAnswer) {
   EXPECT_EQ(summary.status, SiviaStatus::kInconsistent);
   EXPECT_TRUE(paving.hull().empty());
   EXPECT_FALSE(most_violated(c.data, c.rec.truth.params, o.eps, 3).empty());
+}
+
+// Voltage-driven recordings simulated by scipy (tests/identify/make_white_noise.py): held steps
+// the filters' band does not hold. The input's check (InputCheck) must keep every row that the
+// box is built from true at the true parameters; least squares keeps all samples.
+TEST(Identify, RowsStayTrueWhereTheInputBreaksTheFiltersBand) {
+  for (const char* name : {"steps_500hz", "white_noise_100hz", "white_noise_500hz"}) {
+    const std::string path = std::string(VNMPC_FIXTURES) + "/" + name;
+    const Recording rec = load_recording(path + ".csv", "spec");
+    const ParamBox truth = load_parameter_set(path + ".truth.json", FurutaPendulum()).values;
+    std::vector<double> p;
+    for (const Interval& x : truth) p.push_back(x.mid());
+    const DerivativeEstimate est = estimate_derivatives(rec);
+    IdmData kept, every;
+    append_pendulum_idm(rec, est, kept);
+    append_pendulum_idm(rec, est, every, true);
+    const IntegralRowOptions io;
+    const int integrated = append_pendulum_integral_rows(rec, est, io, kept);
+    const auto eps_kept = needed_eps(kept, p), eps_every = needed_eps(every, p);
+    std::printf(
+        "[figure] %s: %zu of %zu samples' rows kept (%d integrated rows); model error needed at "
+        "the truth: kept rows %.3g, %.3g N*m, every sample's %.3g, %.3g N*m\n",
+        name, every.rows.size() == 0 ? 0 : (kept.rows.size() - integrated) / 2,
+        every.rows.size() / 2, integrated, eps_kept[0], eps_kept[1], eps_every[0], eps_every[1]);
+    EXPECT_EQ(eps_kept[0], 0.0) << name;
+    EXPECT_EQ(eps_kept[1], 0.0) << name;
+    // Without the check the 500 Hz white noise's rows exclude the truth (they need 7 mN m on the
+    // arm): the guaranteed box was 1.7x too high in mu2 (docs/identification.md).
+    if (std::string(name) == "white_noise_500hz") {
+      EXPECT_GT(eps_every[0], 0.003) << name << ": the check has no work";
+      EXPECT_EQ(kept.rows.size(), 0u);
+    }
+    if (std::string(name) == "steps_500hz") {
+      EXPECT_GT(integrated, 100) << name;
+    }
+  }
 }
 
 TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {
