@@ -11,6 +11,7 @@ set(VNMPC_MODEL_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/point_integrator.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/benchmark_problems.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/refined_hull.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/observer.cpp
 )
 set(VNMPC_MODEL_SOURCES ${VNMPC_MODEL_SOURCES} PARENT_SCOPE)
 add_library(vnmpc_model STATIC ${VNMPC_MODEL_SOURCES})

@@ -1,11 +1,10 @@
-# Validated NMPC (branch and prune over input intervals, interval cost), the guaranteed observer,
+# Validated NMPC (branch and prune over input intervals, interval cost),
 # the point-model baseline (NLopt) and the closed loop on a simulated plant.
 add_library(vnmpc_nmpc STATIC
   nmpc_problem.cpp
   point_prediction.cpp
   baseline_nmpc.cpp
   validated_nmpc.cpp
-  observer.cpp
   closed_loop.cpp
 )
 add_library(vnmpc::nmpc ALIAS vnmpc_nmpc)

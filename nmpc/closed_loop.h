@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "nmpc/observer.h"
+#include "model/observer.h"
 #include "nmpc/validated_nmpc.h"
 
 namespace vnmpc {

@@ -12,7 +12,7 @@
 #include "model/point_integrator.h"
 #include "model/validated_integrator.h"
 #include "nmpc/baseline_nmpc.h"
-#include "nmpc/observer.h"
+#include "model/observer.h"
 #include "nmpc/validated_nmpc.h"
 
 namespace vnmpc {

@@ -1,4 +1,4 @@
-#include "nmpc/observer.h"
+#include "model/observer.h"
 
 #include <Eigen/Dense>
 #include <chrono>
