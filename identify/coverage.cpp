@@ -1,5 +1,7 @@
 #include "identify/coverage.h"
 
+#include "model/observer.h"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -196,8 +198,9 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
     r.tube.assign(static_cast<std::size_t>(n), Interval::empty());
     for (const auto& reading : s.readings)
       r.reading.push_back(reading[static_cast<std::size_t>(o.counted)]);
-    if (o.horizon > 0.0 && s.states.size() != s.t.size())
-      throw std::invalid_argument("horizon mode needs a state box at every sample (filtered data)");
+    if (o.horizon > 0.0 && !o.observer && s.states.size() != s.t.size())
+      throw std::invalid_argument(
+          "horizon mode needs a state box at every sample (filtered data) or the observer");
     // The joint tube of a paving over samples first..last: the hull of the pieces' boxes at each
     // sample up to where the shortest piece got; a sample is covered when some piece's box meets
     // its reading. Returns the last sample reached.
@@ -233,12 +236,49 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           ++last;
         return last;
       };
-      // A restart needs a state box the filters' speed bounds hold (OeSeries::startable): it
-      // starts at the first such sample at or after its time.
+      // The restarts' state boxes: each sample's own, or the observer's (Options::observer).
+      std::vector<std::vector<Interval>> observed;
+      if (o.observer) {
+        GuaranteedObserver obs(*problem.model, params, problem.measured,
+                               GuaranteedObserver::integrator_options(o.integrator));
+        ObserverUpdate u = obs.initialise(s.states.front(), s.readings.front());
+        r.observed_to = s.t.front();
+        for (int i = 0; u.status == ObserverStatus::kOk; ++i) {
+          observed.push_back(u.box);
+          r.observed_to = s.t[static_cast<std::size_t>(i)];
+          if (i + 1 >= n) break;
+          const auto k = static_cast<std::size_t>(i);
+          u = obs.update(u.box, s.inputs[k], s.t[k], s.t[k + 1], s.readings[k + 1]);
+        }
+        if (u.status != ObserverStatus::kOk)
+          r.observer_stop = to_string(u.status) + " after t = " + std::to_string(r.observed_to);
+      }
+      const auto state_box = [&](int i) -> const std::vector<Interval>& {
+        return o.observer ? observed[static_cast<std::size_t>(i)]
+                          : s.states[static_cast<std::size_t>(i)];
+      };
+      // A restart needs a state box that holds: the observer's, as far as it got, or one the
+      // filters' speed bounds hold (OeSeries::startable). It starts at the first such sample at
+      // or after its time.
       auto startable_from = [&](int first) {
+        if (o.observer) return first < static_cast<int>(observed.size()) ? first : n;
         while (first < n && !s.can_start(static_cast<std::size_t>(first))) ++first;
         return first;
       };
+      // The samples the restarts should reach (N_t's denominator), whether or not a restart
+      // could start: every sample after the first, or with restart_every every (restart, sample)
+      // pair of the nominal restart times t0 + k restart_every.
+      long expected = n - 1;
+      if (o.restart_every > 0.0) {
+        expected = 0;
+        for (double k = 0.0;; k += 1.0) {
+          const double t_k = s.t.front() + k * o.restart_every;
+          const int nominal =
+              static_cast<int>(std::lower_bound(s.t.begin(), s.t.end(), t_k - 1e-12) - s.t.begin());
+          if (nominal + 1 >= n) break;
+          expected += last_of(nominal) - nominal;
+        }
+      }
       if (o.restart_every > 0.0) {
         const double t0 = s.t.front();
         for (double t_k = t0;;) {
@@ -261,15 +301,14 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       tbb::parallel_for(std::size_t{0}, windows.size(), [&](std::size_t w) {
         const auto [first, last] = windows[w];
         std::vector<Interval> box(params);
-        box.insert(box.end(), s.states[static_cast<std::size_t>(first)].begin(),
-                   s.states[static_cast<std::size_t>(first)].end());
+        const std::vector<Interval>& y0 = state_box(first);
+        box.insert(box.end(), y0.begin(), y0.end());
         pavings[w] = pave(integrators, s, np, state, first, last, box, o.horizon_pieces,
                           o.cut_by_share, start, std::numeric_limits<double>::infinity());
       });
-      r.samples = 0;
+      r.samples = expected;
       for (std::size_t w = 0; w < windows.size(); ++w) {
         const int reached = join(pavings[w], windows[w].first, windows[w].second);
-        r.samples += windows[w].second - windows[w].first;
         ++r.restarts;
         r.pieces = std::max(r.pieces, static_cast<int>(pavings[w].size()));
         if (reached < windows[w].second) ++r.failed_restarts;

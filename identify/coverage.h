@@ -45,6 +45,14 @@ struct CoverageOptions {
   /// / the state's radius), instead of the relatively widest. The paper's box released at rest
   /// in scenario (a), 32 pieces: to 0.298 s instead of 0.224 s.
   bool cut_by_share = true;
+  /// Horizon mode: start the restarts from a guaranteed observer's boxes (model/observer.h),
+  /// run along each series from its first state box, instead of each sample's own state box.
+  /// For a series whose state boxes are only known at the start (a recording released at rest,
+  /// pendulum_oe_problem_from_start), or whose filtered speed bounds its input refutes: the
+  /// observer's boxes hold whenever the model with the parameter box explains the readings (the
+  /// premise the tubes test anyway). It stops where it cannot validate a period or the readings
+  /// refute it (CoverageResult::observed_to); later samples start no restart.
+  bool observer = false;
   ValidatedIntegratorOptions integrator = default_integrator();
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
   /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of
@@ -64,6 +72,10 @@ struct CoverageResult {
   int pieces = 0;           ///< pieces (paper mode; horizon mode: the most of any restart)
   int restarts = 0;         ///< horizon tubes (horizon mode)
   int failed_restarts = 0;  ///< horizon tubes cut short (their samples past the cut not counted)
+  /// Options::observer: the time up to which the observer's boxes are proved, and why it stopped
+  /// (empty: at the series' end).
+  double observed_to = 0.0;
+  std::string observer_stop;
   /// Samples after the start (N_t / samples: the share the tubes reached); in horizon mode, the
   /// (restart, sample) pairs of the restarts' windows (the samples after the start when the
   /// restarts do not overlap).

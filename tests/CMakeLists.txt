@@ -31,6 +31,7 @@ vnmpc_test(output_error_test SOURCES identify/output_error_test.cpp LIBS vnmpc::
 vnmpc_test(integral_rows_test SOURCES identify/integral_rows_test.cpp LIBS vnmpc::identify)
 target_compile_definitions(integral_rows_test PRIVATE VNMPC_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 vnmpc_test(coverage_test SOURCES identify/coverage_test.cpp LIBS vnmpc::identify)
+target_compile_definitions(coverage_test PRIVATE VNMPC_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/identify/fixtures")
 vnmpc_test(polytope_hull_test SOURCES identify/polytope_hull_test.cpp LIBS vnmpc::identify)
 vnmpc_test(plot_test SOURCES reports/plot_test.cpp LIBS vnmpc::reports)
 vnmpc_test(remez_test SOURCES filters/remez_test.cpp LIBS vnmpc::filters nlohmann_json::nlohmann_json)

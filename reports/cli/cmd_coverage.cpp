@@ -45,10 +45,9 @@ int run_coverage(const CoverageCliOptions& o) {
   if (const std::string why = copt.validate(); !why.empty()) throw UsageError(why);
   std::vector<Interval> y0;
   if (!o.y0.empty()) {
-    if (o.horizon > 0.0)
-      throw UsageError(
-          "--y0 is for one tube (no --horizon): the restarts start from the filters' bounds");
     y0 = parse_box(o.y0, 4, "--y0");
+    // Horizon mode from a known start: the restarts start from a guaranteed observer's boxes.
+    copt.observer = o.horizon > 0.0;
   }
   std::vector<Recording> recs;
   std::vector<DerivativeEstimate> ests;
@@ -69,6 +68,11 @@ int run_coverage(const CoverageCliOptions& o) {
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
     const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
+    for (const auto& c : res) {
+      if (copt.observer && !c.observer_stop.empty())
+        status("coverage: " + recs[r].source + ": the observer stopped (" + c.observer_stop +
+               "): no restart after it");
+    }
     // One row per recording: its series joined.
     reports::CoverageRow row;
     row.source = recs[r].source;
@@ -96,6 +100,10 @@ int run_coverage(const CoverageCliOptions& o) {
                                  {"pieces", row.pieces},
                                  {"horizon", o.horizon},
                                  {"seconds", row.seconds}});
+    if (copt.observer && !res.empty()) {
+      out["recordings"].back()["observed_to"] = res.front().observed_to;
+      out["recordings"].back()["observer_stop"] = res.front().observer_stop;
+    }
     rows.push_back(std::move(row));
   }
   if (o.json) {
@@ -173,10 +181,13 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("--png", o->png, "Folder for one figure per recording");
   app->add_option("--model-error", o->model_error,
                   "Disturbance torques arm,pendulum (N*m); default: from the parameter file");
-  app->add_option("--y0", o->y0,
-                  "One tube from the first sample with this initial box (e.g. released at rest: "
-                  "0,0,-1.7453:-1.7443,0), intersected with the first readings; default: from the "
-                  "first filtered sample, speeds from the filters' bounds");
+  app->add_option(
+      "--y0", o->y0,
+      "The state box at the first sample (e.g. released at rest: "
+      "0,0,-1.7453:-1.7443,0), intersected with the first readings: one tube from it, "
+      "or with --horizon the restarts from a guaranteed observer run from it (no filter "
+      "bound needed: for inputs above the filters' band); default: from the first "
+      "filtered sample, speeds from the filters' bounds");
   app->add_option("--max-pieces", o->coverage.max_pieces,
                   "One tube: at most this many pieces of the parameter and initial boxes (the "
                   "pieces whose tubes stop first are cut next, their halves run in parallel)")

@@ -323,6 +323,8 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     const Recording& rec = d.validation[k];
     const DerivativeEstimate est = estimate_derivatives(rec);
     require_band_check(rec, est);
+    bool refuted = false;
+    for (std::size_t i = 0; i < est.t.size(); ++i) refuted |= !est.input_check.acceleration_ok(i);
     std::vector<reports::CoverageRow> one;  // paper mode per set, for the figure
     for (const Set& set : sets) {
       progress.line("demo: coverage of " + d.validation_names[k] + " by the " + set.name +
@@ -352,8 +354,21 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, set.error);
         paper_row = row_of(coverage(p0, set.p, paper_mode), 0.0);
       }
-      const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, set.error);
-      const reports::CoverageRow h_row = row_of(coverage(ph, set.p, horizon_mode), 0.16);
+      // Where the recorded input refutes the filters' speed bounds (the QUBE's white-noise
+      // files), the restarts start from the guaranteed observer, run from rest at the first
+      // sample (the recordings start at rest, ../shared/data/qube-servo2/README.md).
+      const reports::CoverageRow h_row = [&] {
+        if (!refuted) {
+          const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, set.error);
+          return row_of(coverage(ph, set.p, horizon_mode), 0.16);
+        }
+        const std::vector<Interval> at_rest{Interval(-10.0, 10.0), Interval(-0.01, 0.01),
+                                            Interval(-10.0, 10.0), Interval(-0.01, 0.01)};
+        const OeProblem ph = pendulum_oe_problem_from_start({&rec}, at_rest, set.error);
+        CoverageOptions observed = horizon_mode;
+        observed.observer = true;
+        return row_of(coverage(ph, set.p, observed), 0.16);
+      }();
       const std::string paper_pct = d.qube                    ? "-"
                                     : set.name == "IA (ours)" ? reports::fmt(paper_ia[k], 3) + " %"
                                     : set.name == "LSMI" ? reports::fmt(paper_lsmi[k], 3) + " %"
@@ -400,7 +415,9 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         "of the controller; pieces of the parameter and state boxes where it stops short, at "
         "most "
      << horizon_mode.horizon_pieces
-     << "). A sound tube of a model that made the data covers 100 %; the tubes "
+     << "); where the recorded input refutes the filters' speed bounds, from the boxes of a "
+        "guaranteed observer run from rest at the first sample. A sound tube of a model that made "
+        "the data covers 100 %; the tubes "
         "of a box stop where they cannot be validated, and the samples after that are not "
         "counted.\n\n"
      << reports::markdown_table(

@@ -8,8 +8,12 @@ expect 0 "coverage png" -- "$vnmpc" -q coverage --params paper "$data/scenario_b
 grep -q "| 100 % |" "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage table row"; }
 expect 2 "coverage negative horizon" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon -1
 expect_one_line "coverage negative horizon"
-expect 2 "coverage y0 with horizon" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon 0.16 --y0 0,0,0,0
-expect_one_line "coverage y0 with horizon"
+# --y0 with --horizon: restarts from the guaranteed observer run from --y0 (sound, so 100 % of
+# what they reach); a --y0 of the wrong size is bad usage.
+expect 0 "coverage y0 with horizon" -- "$vnmpc" -q coverage --params "$data/scenario_b.truth.json" "$data/scenario_b.csv" --horizon 0.16 --y0 0,0,0.8716:0.8732,0 --model-error 0.01,0.001 --json
+grep -q '"coverage_percent": 100' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --y0 --horizon"; sed 's/^/    /' "$tmp/out" | head -20; }
+expect 2 "coverage y0 of 3 components" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon 0.16 --y0 0,0,0
+expect_one_line "coverage y0 of 3 components"
 expect 2 "coverage missing params file" -- "$vnmpc" coverage --params "$tmp/none.json" "$data/scenario_b.csv" --png "$tmp/cov2"
 grep -q "none.json:1:1:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage params error names file:line:col"; }
 [ ! -e "$tmp/cov2" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage error wrote output"; }

@@ -15,6 +15,8 @@
 
 #include "filters/derivative_pipeline.h"
 #include "filters/synthetic_plant.h"
+#include "identify/output_error.h"
+#include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
 
@@ -140,6 +142,40 @@ TEST(Coverage, HorizonTubesFromTheFiltersBoundsCoverTheirSamples) {
   EXPECT_LE(half.samples, 2 * c.samples);  // measured: 1004 (the last windows end early)
   EXPECT_GE(half.samples, 18 * c.samples / 10);
   EXPECT_GE(half.restarts, 2 * c.restarts - 1);
+}
+
+// A voltage held per sample as white noise (a scipy simulation, tests/identify/
+// make_white_noise.py): the filters' speed bounds do not hold, so the restarts start from the
+// guaranteed observer's boxes, run from rest. The true point covers every sample of the 15 s;
+// with mug 3 % high the observer is refuted within 0.2 s and the few restarts before miss.
+TEST(Coverage, HorizonTubesFromTheObserverCoverAWhiteNoiseRecording) {
+  const std::string path = std::string(VNMPC_FIXTURES) + "/white_noise_100hz";
+  const Recording rec = load_recording(path + ".csv", "spec");
+  FurutaPendulum model;
+  const std::vector<Interval> truth = load_parameter_set(path + ".truth.json", model).values;
+  const std::vector<Interval> at_rest(4, Interval(0.0));
+  const OeProblem problem = pendulum_oe_problem_from_start({&rec}, at_rest, {0.0, 0.0});
+  CoverageOptions o;
+  o.horizon = 0.16;
+  o.observer = true;
+  const CoverageResult c = coverage(problem, truth, o).front();
+  std::printf(
+      "[coverage] white noise at 100 Hz, the truth from the observer: %ld of %ld covered, "
+      "%ld of %ld samples reached, observed to %.3f s of %.3f\n",
+      c.n_q, c.n_t, c.n_t, c.samples, c.observed_to, c.t_end);
+  EXPECT_TRUE(c.observer_stop.empty()) << c.observer_stop;
+  EXPECT_EQ(c.n_q, c.n_t);
+  EXPECT_EQ(c.n_t, c.samples);
+  EXPECT_EQ(c.n_t, static_cast<long>(rec.t.size()) - 1);
+
+  std::vector<Interval> wrong = truth;
+  wrong[4] = wrong[4] * Interval(1.03);
+  const CoverageResult w = coverage(problem, wrong, o).front();
+  std::printf("[coverage] the same with mug 3 %% high: %ld of %ld covered, observer: %s\n", w.n_q,
+              w.n_t, w.observer_stop.c_str());
+  EXPECT_FALSE(w.observer_stop.empty());
+  EXPECT_LT(w.observed_to, 0.5);
+  EXPECT_LT(w.n_q, w.n_t);
 }
 
 // Horizon mode over a box too wide for one tube per restart: cutting each restart into pieces
