@@ -203,11 +203,14 @@ TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {
   const std::filesystem::path dir =
       std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
-  IdmData data;
+  IdmData data, every;  // the guaranteed rows (the falls: the white-noise files' input refutes
+                        // the filters' bounds at every sample), and every sample's for LSMI
   std::vector<double> periods;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     const Recording rec = import_qube_servo2(entry.path().string());
-    append_pendulum_idm(rec, estimate_derivatives(rec), data);
+    const DerivativeEstimate est = estimate_derivatives(rec);
+    append_pendulum_idm(rec, est, data);
+    append_pendulum_idm(rec, est, every, true);
     if (entry.path().filename().string().rfind("fall", 0) != 0) continue;
     // The free swing's period from upward zero crossings of y3 in the last 60 % of a fall.
     std::vector<double> ups;
@@ -223,18 +226,19 @@ TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {
   for (double p : periods) mean_period += p / static_cast<double>(periods.size());
   LsmiOptions lo;
   lo.scale = {1e-4, 4e-4, 1.3e-4, 1.3e-4, 0.015, 1e-3, 1e-5};  // the README's rough QUBE scale
-  const LsmiResult l = lsmi_pendulum(data, lo);
+  const LsmiResult l = lsmi_pendulum(every, lo);
   const double f_model =
       std::sqrt(l.p[4] / (l.p[3] - l.p[2] * l.p[2] / l.p[1])) / (2 * std::numbers::pi);
   std::printf(
-      "[figure] QUBE train (%zu IDM rows): LSMI free-arm frequency %.3f Hz, recorded %.3f Hz (%.1f "
-      "%%)\n",
-      data.rows.size(), f_model, 1 / mean_period, 100 * (f_model * mean_period - 1));
+      "[figure] QUBE train (%zu IDM rows, %zu guaranteed): LSMI free-arm frequency %.3f Hz, "
+      "recorded %.3f Hz (%.1f %%)\n",
+      every.rows.size(), data.rows.size(), f_model, 1 / mean_period,
+      100 * (f_model * mean_period - 1));
   EXPECT_NEAR(f_model * mean_period, 1.0, 0.10);
   ParamBox prior;
   for (double s : lo.scale) prior.emplace_back(0.0, 100 * s);
   SiviaOptions o;
-  o.eps = {0.015, 0.002};  // the white-noise files' held voltage needs about 0.013 N*m on the arm
+  o.eps = {0.015, 0.002};  // an allowance of the old white-noise rows' size, on the falls' rows
   o.max_boxes = 3000;
   SiviaSummary summary;
   const Paving paving = sivia(data, prior, o, summary);
