@@ -309,6 +309,9 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   for (double v : id.lsmi.p) lsmi.push_back(Interval(v));
   sets.push_back({"LSMI", lsmi, {0.0, 0.0}});
   if (!d.qube && !d.quick) sets.push_back({"paper's box", paper_parameters().values, {0.0, 0.0}});
+  // The real plant is not the point model: the point with the box's disturbance torques.
+  if (d.qube && !id.hull.empty() && id.tube_error.size() == 2)
+    sets.push_back({"LSMI + the box's allowance", lsmi, id.tube_error});
   CoverageOptions paper_mode;
   paper_mode.max_pieces = d.quick ? 1 : 4;
   paper_mode.max_seconds = 1e9;
