@@ -19,6 +19,7 @@
 // Non-uniform time stamps: the recording is split where an interval departs from the median by
 // more than 2 %, and each segment is filtered on its own.
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,13 @@ struct InputCheck {
   /// integrated rows' windows, and output error's and coverage's tube starts.
   bool speed_ok(std::size_t k) const { return at_dq.empty() || at_dq[k] == 0; }
   bool acceleration_ok(std::size_t k) const { return speed_ok(k) && (at.empty() || at[k] == 0); }
+  /// The samples whose speed or acceleration bounds do not stand (misses and their neighbours).
+  std::size_t unheld() const {
+    std::size_t count = 0;
+    for (std::size_t k = 0; k < std::max(at.size(), at_dq.size()); ++k)
+      count += acceleration_ok(k) ? 0 : 1;
+    return count;
+  }
 };
 
 struct JointEstimate {

@@ -239,8 +239,7 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       // The restarts' state boxes: each sample's own, or the observer's (Options::observer).
       std::vector<std::vector<Interval>> observed;
       if (o.observer) {
-        GuaranteedObserver obs(*problem.model, params, problem.measured,
-                               GuaranteedObserver::integrator_options(o.integrator));
+        GuaranteedObserver obs(*problem.model, params, problem.measured, o.integrator);
         ObserverUpdate u = obs.initialise(s.states.front(), s.readings.front());
         r.observed_to = s.t.front();
         for (int i = 0; u.status == ObserverStatus::kOk; ++i) {

@@ -27,9 +27,7 @@ namespace {
 // The input's check (InputCheck), said once the readings' check passed.
 void report_input_check(const Recording& rec, const DerivativeEstimate& est) {
   if (const InputCheck& ic = est.input_check; ic.refuted > 0 || ic.refuted_dq > 0) {
-    const std::size_t n = est.t.size();
-    std::size_t left = 0;
-    for (std::size_t k = 0; k < n; ++k) left += est.input_check.acceleration_ok(k) ? 0 : 1;
+    const std::size_t n = est.t.size(), left = ic.unheld();
     status(rec.source + ": the input has content above the filters' band (as an acceleration, " +
            reports::fmt(ic.worst_miss, 3) + " beyond the bound's allowance, the input reaching " +
            reports::fmt(ic.scale, 3) + "), so the speed and acceleration bounds do not hold at " +

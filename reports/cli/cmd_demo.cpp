@@ -208,8 +208,7 @@ StageResult filter_stage(const DemoData& d, reports::OutputSet& out,
   for (const auto* set : {&d.train, &d.validation}) {
     for (const Recording& rec : *set) {
       const DerivativeEstimate e = estimate_derivatives(rec);
-      std::size_t here = 0;
-      for (std::size_t k = 0; k < e.t.size(); ++k) here += e.input_check.acceleration_ok(k) ? 0 : 1;
+      const std::size_t here = e.input_check.unheld();
       samples += e.t.size();
       refuted += here;
       files_refuted += here > 0 ? 1 : 0;
@@ -326,8 +325,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     const Recording& rec = d.validation[k];
     const DerivativeEstimate est = estimate_derivatives(rec);
     require_band_check(rec, est);
-    bool refuted = false;
-    for (std::size_t i = 0; i < est.t.size(); ++i) refuted |= !est.input_check.acceleration_ok(i);
+    const bool refuted = est.input_check.unheld() > 0;
     std::vector<reports::CoverageRow> one;  // paper mode per set, for the figure
     for (const Set& set : sets) {
       progress.line("demo: coverage of " + d.validation_names[k] + " by the " + set.name +

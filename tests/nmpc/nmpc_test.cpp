@@ -8,11 +8,11 @@
 
 #include "model/furuta_pendulum.h"
 #include "model/graph_model.h"
+#include "model/observer.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
 #include "model/validated_integrator.h"
 #include "nmpc/baseline_nmpc.h"
-#include "model/observer.h"
 #include "nmpc/validated_nmpc.h"
 
 namespace vnmpc {
