@@ -24,6 +24,8 @@ std::string ValidatedIntegratorOptions::validate() const {
     return "expected min_order 0 (off) or in 2..40, got " + std::to_string(min_order);
   if (!(affine_max_error_share > 0.0)) return "expected affine_max_error_share > 0";
   if (!(affine_box_reset >= 1.0)) return "expected affine_box_reset >= 1";
+  if (!(variation_interval >= 0.0) || !std::isfinite(variation_interval))
+    return "expected variation_interval >= 0";
   if (jacobian_order < 1) return "expected jacobian_order >= 1";
   if (jacobian_pieces < 1 || jacobian_pieces > 64) return "expected jacobian_pieces in 1..64";
   if (!(abs_tol > 0.0)) return "expected abs_tol > 0";
@@ -132,6 +134,43 @@ ValidatedIntegrator::ValidatedIntegrator(const OdeModel& model, ValidatedIntegra
         used_state_[nodes[operand].index] = true;
     }
   }
+  // Degree of each node in the inputs: 0 none, 1 affine, 2 anything else.
+  std::vector<int> degree(nodes.size(), 0);
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const ExprNode& node = nodes[i];
+    const int da = node.a >= 0 ? degree[node.a] : 0;
+    const int db = node.b >= 0 ? degree[node.b] : 0;
+    switch (node.op) {
+      case ExprOp::kInput:
+        degree[i] = 1;
+        break;
+      case ExprOp::kAdd:
+      case ExprOp::kSub:
+        degree[i] = std::max(da, db);
+        break;
+      case ExprOp::kNeg:
+        degree[i] = da;
+        break;
+      case ExprOp::kMul:
+        degree[i] = std::min(2, da + db);
+        break;
+      case ExprOp::kDiv:
+        degree[i] = db > 0 ? 2 : da;
+        break;
+      case ExprOp::kSqr:
+        degree[i] = std::min(2, 2 * da);
+        break;
+      case ExprOp::kSin:
+      case ExprOp::kCos:
+        degree[i] = da > 0 ? 2 : 0;
+        break;  // b is the partner, not an operand
+      default:
+        degree[i] = 0;
+        break;
+    }
+  }
+  affine_in_inputs_ = true;
+  for (int out : model.graph().outputs()) affine_in_inputs_ &= out >= 0 && degree[out] <= 1;
 }
 
 ValidatedIntegrator::~ValidatedIntegrator() = default;
@@ -227,7 +266,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
                                                         const std::vector<Interval>& params,
                                                         const std::vector<Interval>& input,
                                                         double t_end, Tube* tube,
-                                                        const std::vector<Interval>* keep_inside) {
+                                                        const std::vector<Interval>* keep_inside,
+                                                        const std::vector<double>* variation) {
   const auto start = std::chrono::steady_clock::now();
   const int n = model_.n_states();
   const int m = model_.n_inputs();
@@ -240,9 +280,166 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
     throw std::invalid_argument("expected a region of " + std::to_string(n) + " components, got " +
                                 std::to_string(keep_inside->size()));
   }
+  bool varying = false;
+  if (variation) {
+    if (static_cast<int>(variation->size()) != m)
+      throw std::invalid_argument("expected " + std::to_string(m) + " input variations");
+    for (double v : *variation) {
+      if (!(v >= 0.0) || !std::isfinite(v))
+        throw std::invalid_argument("expected finite input variations >= 0");
+      varying |= v > 0.0;
+    }
+    if (varying && keep_inside)
+      throw std::invalid_argument("a region check needs held inputs (no variation)");
+  }
+  const double piece = options_.variation_interval;
+  const int count = varying && piece > 0.0 && t_end > st.t
+                        ? static_cast<int>(std::min(1e6, std::ceil((t_end - st.t) / piece - 1e-9)))
+                        : 1;
+  if (count >= 2) {
+    // Pieces of equal length, at most `piece` each (to rounding); the last ends at t_end.
+    const double t0 = st.t;
+    ValidatedIntegratorSummary total;
+    for (int k = 1; k <= count; ++k) {
+      const double tk = k == count ? t_end : t0 + (t_end - t0) * k / count;
+      ValidatedIntegratorSummary s = advance(st, params, input, tk, tube, nullptr, variation);
+      // (Each piece is at most `piece` long up to rounding, so it does not split again.)
+      s.steps += total.steps;
+      s.rejected_steps += total.rejected_steps;
+      s.mean_value_steps += total.mean_value_steps;
+      s.reduced_order_steps += total.reduced_order_steps;
+      s.seconds += total.seconds;
+      total = s;
+      if (!total.ok()) break;
+    }
+    return total;
+  }
   ValidatedIntegratorSummary summary;
   summary.t_reached = st.t;
+  // Varying inputs (see the header): the steps of this call are those of the mean input; their
+  // hull gives J and B, and the deviation bounds widen the steps and the end set at the end.
+  const double t_start = st.t;
+  const std::size_t first_step = tube ? tube->steps.size() : 0;
+  std::vector<Interval> period_hull;
+  SetState entry;
+  if (varying) entry = st;
+  auto apply_variation = [&](bool complete) {
+    const double T = st.t - t_start;
+    if (!varying || !(T > 0.0)) return true;
+    const int nm = n + m;
+    TaylorEvaluator::Seeds sd;
+    sd.state.resize(n);
+    std::iota(sd.state.begin(), sd.state.end(), 0);
+    sd.input.resize(m);
+    std::iota(sd.input.begin(), sd.input.end(), n);
+    sd.param.assign(np, -1);
+    std::vector<Interval> region(period_hull);
+    std::vector<double> widen(n, 0.0), e1(n), e2(n);
+    const Interval Ti(T);
+    for (int attempt = 0; attempt < 6; ++attempt) {
+      for (int i = 0; i < n; ++i) region[i] = period_hull[i] + symmetric(widen[i]);
+      ws_->jac.run(region.data(), input.data(), params.data(), 2, nm, &sd, 2);
+      // |Psi(t, s)| <= exp(M (t - s)) <= exp(M T) entrywise for t - s in [0, T], M the
+      // nonnegative majorant of J (M_ii = max(0, sup J_ii): a damped component costs nothing;
+      // M_iq = sup |J_iq|), by comparison for |e_i|; nonnegative, so monotone in t - s. The
+      // series of exp(M T) up to order 24, every term rounded up, plus its tail.
+      std::vector<Interval> aT(static_cast<std::size_t>(n) * n);
+      Interval row_max(0.0);
+      for (int i = 0; i < n; ++i) {
+        Interval row(0.0);
+        for (int q = 0; q < n; ++q) {
+          const Interval jiq = ws_->jac.grad(i, 1)[q];
+          if (!jiq.is_bounded() || jiq.is_empty()) return false;
+          aT[i * n + q] = Interval(q == i ? std::max(0.0, jiq.hi()) : jiq.mag()) * Ti;
+          row += Interval(aT[i * n + q].mag());
+        }
+        row_max = Interval(std::max(row_max.hi(), row.hi()));
+      }
+      constexpr int kTerms = 24;
+      if (!(row_max.hi() < 8.0)) return false;  // the interval is long for these dynamics
+      std::vector<Interval> term(static_cast<std::size_t>(n) * n, Interval(0.0)), next_term(term),
+          phi(term);
+      for (int i = 0; i < n; ++i) term[i * n + i] = Interval(1.0);
+      Interval factorial(1.0), rho_pow(1.0);
+      for (int k = 0; k <= kTerms; ++k) {
+        for (std::size_t e = 0; e < phi.size(); ++e) phi[e] += term[e];
+        for (int i = 0; i < n; ++i) {
+          for (int q = 0; q < n; ++q) {
+            Interval acc(0.0);
+            for (int l = 0; l < n; ++l) acc += term[i * n + l] * aT[l * n + q];
+            next_term[i * n + q] = acc / Interval(static_cast<double>(k + 1));
+          }
+        }
+        term.swap(next_term);
+        rho_pow *= row_max;
+        factorial *= Interval(static_cast<double>(k + 1));
+      }
+      // Tail: sum over k > kTerms of rho^k / k! <= rho^(K+1) / (K+1)! / (1 - rho / (K+2)).
+      const Interval tail = rho_pow / factorial /
+                            (Interval(1.0) - row_max / Interval(static_cast<double>(kTerms + 2)));
+      for (auto& x : phi) x = Interval(x.hi()) + Interval(tail.hi());
+      // beta = |B| variation, c = |2 G2 - 2 J B| variation (B' f - J1 B, J and J1 both in [J]).
+      std::vector<Interval> beta(n, Interval(0.0)), cvec(n, Interval(0.0));
+      for (int i = 0; i < n; ++i) {
+        for (int l = 0; l < m; ++l) {
+          const double v = (*variation)[l];
+          if (v == 0.0) continue;
+          const Interval bil = ws_->jac.grad(i, 1)[n + l];
+          Interval jb(0.0);
+          for (int q = 0; q < n; ++q) jb += ws_->jac.grad(i, 1)[q] * ws_->jac.grad(q, 1)[n + l];
+          const Interval c = Interval(2.0) * ws_->jac.grad(i, 2)[n + l] - Interval(2.0) * jb;
+          if (!bil.is_bounded() || bil.is_empty() || !c.is_bounded() || c.is_empty()) return false;
+          beta[i] += Interval(bil.mag()) * Interval(v);
+          cvec[i] += Interval(c.mag()) * Interval(v);
+        }
+      }
+      bool inside = true;
+      for (int i = 0; i < n; ++i) {
+        Interval a1(0.0), a2(0.0);
+        for (int q = 0; q < n; ++q) {
+          a1 += phi[i * n + q] * Interval(beta[q].hi());
+          a2 += phi[i * n + q] * Interval(cvec[q].hi());
+        }
+        e1[i] = (Ti * a1).hi();
+        e2[i] = (Interval(0.25) * Ti * Ti * a2).hi();
+        if (!(e1[i] < widen[i] || e1[i] == 0.0)) inside = false;
+      }
+      if (inside) {
+        // Every solution stays within e1 of the mean input's, inside `region`: the bounds hold.
+        std::vector<double> e_end(e1);
+        if (complete && affine_in_inputs_) {
+          for (int i = 0; i < n; ++i) e_end[i] = std::min(e1[i], e2[i]);
+        }
+        for (int i = 0; i < n; ++i) {
+          Interval add(0.0);
+          for (int q = 0; q < n; ++q) add += st.b_inv[i * n + q] * symmetric(e_end[q]);
+          st.r[i] += add;
+          st.box[i] += symmetric(e_end[i]);
+        }
+        if (tube) {
+          for (std::size_t k = first_step; k < tube->steps.size(); ++k) {
+            TubeStep& step = tube->steps[k];
+            const bool last = k + 1 == tube->steps.size();
+            for (int i = 0; i < n; ++i) {
+              step.all[static_cast<std::size_t>(i)] += symmetric(e1[i]);
+              step.end[static_cast<std::size_t>(i)] += symmetric(last ? e_end[i] : e1[i]);
+            }
+          }
+        }
+        return true;
+      }
+      for (int i = 0; i < n; ++i) widen[i] = std::max(2.0 * e1[i], 1.0625 * widen[i]);
+    }
+    return false;
+  };
   auto finish = [&](IntegrationStatus status, std::string message) {
+    if (varying && st.t > t_start && !apply_variation(status == IntegrationStatus::kCompleted)) {
+      // No bound on the input's variation: nothing of this call is proved.
+      st = entry;
+      if (tube) tube->steps.resize(first_step);
+      status = IntegrationStatus::kStepSizeUnderflow;
+      message = "the effect of the input's variation could not be bounded";
+    }
     summary.status = status;
     summary.message = std::move(message);
     summary.t_reached = st.t;
@@ -1011,7 +1208,7 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
 
     // The box for all t in the step: Taylor polynomial in [0, h] over the set plus remainder.
     TubeStep step;
-    if (tube || keep_inside) {
+    if (tube || keep_inside || varying) {
       step.t_lo = st.t;
       step.t_hi = t1;
       step.all.resize(n);
@@ -1022,6 +1219,10 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
         step.all[i] = hull(hull(tight.is_empty() ? ytilde[i] : tight, st.box[i]), next[i]);
       }
       step.end = next;
+      if (varying) {
+        if (period_hull.empty()) period_hull = step.all;
+        for (int i = 0; i < n; ++i) period_hull[i] = hull(period_hull[i], step.all[i]);
+      }
     }
 
     st.t = t1;

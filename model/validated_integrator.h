@@ -111,6 +111,11 @@ struct ValidatedIntegratorOptions {
   bool product_symbols = true;
   /// A box wider than this in any component counts as blown up.
   double blow_up_width = 1e8;
+  /// advance() with varying inputs (its `variation`) splits its interval into pieces of at most
+  /// this length (s), each with input symbols of its own (each piece's mean input): the end
+  /// widening grows with the square of the length, so n pieces cut its sum by n, for n times
+  /// the input symbols. 0: one piece.
+  double variation_interval = 0.0;
 
   /// Empty if the options are usable, else what is wrong.
   std::string validate() const;
@@ -206,10 +211,25 @@ class ValidatedIntegrator {
   /// `keep_inside` (n, may be null): stop with kLeftRegion as soon as a step's box for all t of
   /// the step is not inside this region (that step is still appended to `tube`, and `state` is
   /// its end set: sound, only not inside). A controller uses it to drop an unsafe branch early.
+  ///
+  /// `variation` (m, may be null): inputs that need not be constant over the interval. Then the
+  /// guarantee holds for every measurable input u(t) with u(t) in `input` for all t and
+  /// |u(t) - u(s)| <= variation[l] for all t, s of the interval (0: held, as above); a model
+  /// error is such an input (a disturbance torque is not held per sample period). The tube is
+  /// computed for the constant input equal to u's mean over the interval (it lies in `input`);
+  /// the difference e = x - z between the true solution x and that one solves
+  /// e' = J1(t) e + B(z(t)) (u(t) - mean u), J1 a secant Jacobian of f in the states and B = df/du,
+  /// so with |Psi| <= exp(M T) (M the nonnegative majorant of J over the tube's hull widened by
+  /// the bound itself, checked by a continuation argument) every step box widens by
+  /// T exp(M T) |B| variation and the end set, where the mean cancels the first-order term, by
+  /// T^2 / 4 exp(M T) |B' f - J B| variation (B' f = d/dt B along the flow, from the second
+  /// Taylor coefficient's input gradient; only if f is affine in the inputs, else the first
+  /// bound). Not with keep_inside.
   ValidatedIntegratorSummary advance(SetState& state, const std::vector<Interval>& params,
                                      const std::vector<Interval>& input, double t_end,
                                      Tube* tube = nullptr,
-                                     const std::vector<Interval>* keep_inside = nullptr);
+                                     const std::vector<Interval>* keep_inside = nullptr,
+                                     const std::vector<double>* variation = nullptr);
 
   /// Piecewise-constant input: inputs[j] holds on [t0 + j*dt, t0 + (j+1)*dt), up to t_end.
   ValidatedIntegratorSummary integrate(const std::vector<Interval>& y0,
@@ -226,6 +246,7 @@ class ValidatedIntegrator {
   ValidatedIntegratorOptions options_;
   std::unique_ptr<Workspace> ws_;
   std::vector<bool> used_state_;
+  bool affine_in_inputs_ = false;  // f is affine in the inputs (every input enters linearly)
 };
 
 }  // namespace vnmpc
