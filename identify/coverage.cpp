@@ -60,7 +60,7 @@ void run_piece(ValidatedIntegrator& integ, const OeSeries& s, std::size_t np, in
   for (int i = first + 1; i <= last; ++i) {
     if (!integ
              .advance(st, params, s.inputs[static_cast<std::size_t>(i - 1)],
-                      s.t[static_cast<std::size_t>(i)])
+                      s.t[static_cast<std::size_t>(i)], nullptr, nullptr, s.variation_or_null())
              .ok())
       break;
     piece.tube[static_cast<std::size_t>(i - first)] = st.box[static_cast<std::size_t>(state)];
@@ -247,7 +247,8 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           r.observed_to = s.t[static_cast<std::size_t>(i)];
           if (i + 1 >= n) break;
           const auto k = static_cast<std::size_t>(i);
-          u = obs.update(u.box, s.inputs[k], s.t[k], s.t[k + 1], s.readings[k + 1]);
+          u = obs.update(u.box, s.inputs[k], s.t[k], s.t[k + 1], s.readings[k + 1],
+                         s.variation_or_null());
         }
         if (u.status != ObserverStatus::kOk)
           r.observer_stop = to_string(u.status) + " after t = " + std::to_string(r.observed_to);

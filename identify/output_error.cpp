@@ -41,6 +41,8 @@ ValidatedIntegratorOptions OutputErrorOptions::default_integrator() {
   // the 1 kHz identification recording's output error 2x faster, every bound within 5e-10 of
   // its width (docs/simulation.md, item 6).
   o.min_order = 6;
+  // Model errors that vary within a period (OeSeries::variation) are bounded per 2 ms piece.
+  o.variation_interval = 0.002;
   return o;
 }
 
@@ -87,7 +89,7 @@ std::shared_ptr<const OdeModel> pendulum_voltage_model(double kt, double km, dou
 
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
-                              const std::vector<double>& model_error) {
+                              const std::vector<double>& model_error, bool varying) {
   if (recordings.size() != estimates.size())
     throw std::invalid_argument("expected one estimate per recording");
   if (model_error.size() != 2 || !(model_error[0] >= 0.0) || !(model_error[1] >= 0.0))
@@ -119,6 +121,12 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
     const double dt_err = rec.meta.time_uncertainty;
     const Interval w2 = Interval(-model_error[1], model_error[1]);
     const Interval w1 = Interval(-model_error[0], model_error[0]);
+    // With `varying`, the model-error torques vary in time as they please within their bounds.
+    const double vary1 = voltage ? (Interval(2.0) * Interval(model_error[0]) *
+                                    Interval(rec.meta.rm) / Interval(rec.meta.kt))
+                                       .hi()
+                                 : (Interval(2.0) * Interval(model_error[0])).hi();
+    const std::vector<double> variation = {vary1, (Interval(2.0) * Interval(model_error[1])).hi()};
     OeSeries s;
     auto flush = [&] {
       if (s.t.size() >= 2) p.series.push_back(std::move(s));
@@ -127,7 +135,10 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
     for (std::size_t k = 0; k < est.t.size(); ++k) {
       if (k > 0 && est.index[k] != est.index[k - 1] + 1) flush();
       const int i = est.index[k];
-      if (s.t.empty()) s.source = rec.source;
+      if (s.t.empty()) {
+        s.source = rec.source;
+        if (varying && (variation[0] > 0.0 || variation[1] > 0.0)) s.variation = variation;
+      }
       // A reading taken at t + e (|e| <= dt_err) is recorded at t: widen by |dq| dt_err.
       const Interval r1 = Interval(rec.y1[i] + o1) + Interval(-e1, e1) +
                           Interval(-1.0, 1.0) * Interval(est.y1.dq[k].mag() * dt_err);
@@ -158,7 +169,7 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
 
 OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& recordings,
                                          const std::vector<Interval>& y0,
-                                         const std::vector<double>& model_error) {
+                                         const std::vector<double>& model_error, bool varying) {
   if (y0.size() != 4) throw std::invalid_argument("expected an initial box of 4 components");
   // Build it through the filtered-problem builder's conventions, on a pseudo estimate that
   // holds every sample: the states only matter at the start, where y0 is used.
@@ -178,7 +189,7 @@ OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& re
     }
     ep.push_back(&e);
   }
-  OeProblem p = pendulum_oe_problem(recordings, ep, model_error);
+  OeProblem p = pendulum_oe_problem(recordings, ep, model_error, varying);
   for (OeSeries& s : p.series) {
     s.states.resize(1);  // only the start is meaningful
     s.states[0][1] = y0[1];
@@ -237,7 +248,8 @@ OeWindowRows window_rows(const OeProblem& problem, const OeWindow& w,
   std::vector<double> times;
   for (int i = w.first + 1; i <= w.last; ++i) {
     const ValidatedIntegratorSummary sum = integrator.advance(
-        st, params, s.inputs[static_cast<std::size_t>(i - 1)], s.t[static_cast<std::size_t>(i)]);
+        st, params, s.inputs[static_cast<std::size_t>(i - 1)], s.t[static_cast<std::size_t>(i)],
+        nullptr, nullptr, s.variation_or_null());
     if (!sum.ok()) {
       out.completed = false;
       break;

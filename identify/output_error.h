@@ -40,7 +40,13 @@ struct OeSeries {
   std::vector<double> t;                        ///< sample times (s), increasing
   std::vector<std::vector<Interval>> readings;  ///< per sample: an interval per measured state
   std::vector<std::vector<Interval>> inputs;    ///< per sample: the input box on [t_i, t_i+1)
-  std::vector<std::vector<Interval>> states;    ///< per sample: a box holding the whole state
+  /// Per input: how far it may vary within a sample period (ValidatedIntegrator::advance's
+  /// `variation`): the model-error torques are not held; empty: every input held.
+  std::vector<double> variation;
+  const std::vector<double>* variation_or_null() const {
+    return variation.empty() ? nullptr : &variation;
+  }
+  std::vector<std::vector<Interval>> states;  ///< per sample: a box holding the whole state
   /// Per sample: 0 where the state box may not start a tube (the input refutes the filters'
   /// speed bounds there, InputCheck); empty: every sample may.
   std::vector<unsigned char> startable;
@@ -58,21 +64,25 @@ struct OeProblem {
 /// their encoder intervals (widened by the time-stamp uncertainty times the speed bound); the
 /// torque of each sample period held (zero-order hold) with the recording's input uncertainty
 /// plus the arm's model error `model_error[0]`, and a disturbance torque w2 in
-/// +-model_error[1] on the pendulum (FurutaPendulumDisturbed); window starts from the filters'
+/// +-model_error[1] on the pendulum (FurutaPendulumDisturbed), held per sample period like the
+/// torque, or with `varying` free to vary within the period as they please (OeSeries::variation:
+/// twice the allowances; the tubes then hold any disturbance within the bounds, at a cost that
+/// grows with the period squared: docs/simulation.md); window starts from the filters'
 /// bounds on q and dq. For a voltage actuator (all recordings the same motor constants) the
 /// model is the pendulum driven through its DC motor, tau = kt (V - km y2) / Rm, with the
 /// voltage as input (the arm's model error enters as a voltage of model_error[0] Rm / kt).
 /// Throws std::invalid_argument for recordings that mix actuators or motor constants.
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
-                              const std::vector<double>& model_error);
+                              const std::vector<double>& model_error, bool varying = false);
 
 /// The same for recordings read from their first sample, with the given initial state box (n)
 /// for every recording (e.g. released at rest): no filtering is needed, and no sample is
 /// dropped. The box is intersected with the first readings.
 OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& recordings,
                                          const std::vector<Interval>& y0,
-                                         const std::vector<double>& model_error);
+                                         const std::vector<double>& model_error,
+                                         bool varying = false);
 
 struct OutputErrorOptions {
   /// Window lengths (s), tried in this order: the next one once a pass stops shrinking the box.

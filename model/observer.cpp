@@ -145,7 +145,8 @@ bool correct_with_readings(SetState& st, const std::vector<int>& measured,
 
 ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
                                           const std::vector<Interval>& input, double t0, double t1,
-                                          const std::vector<Interval>& readings) {
+                                          const std::vector<Interval>& readings,
+                                          const std::vector<double>* variation) {
   const auto start = std::chrono::steady_clock::now();
   if (readings.size() != measured_.size())
     throw std::invalid_argument("expected one reading per sensor");
@@ -154,7 +155,8 @@ ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
   // what the readings taught about the parameters, carry over); otherwise start from the box.
   bool carry = have_state_ && state_.t == t0 && state_.box == box;
   SetState st = carry ? state_ : integrator_.initial(box, params_, t0);
-  const ValidatedIntegratorSummary s = integrator_.advance(st, params_, input, t1, &out.tube);
+  const ValidatedIntegratorSummary s =
+      integrator_.advance(st, params_, input, t1, &out.tube, nullptr, variation);
   out.predicted = st.box;
   out.box = st.box;
   have_state_ = false;

@@ -52,10 +52,12 @@ class GuaranteedObserver {
   ObserverUpdate initialise(const std::vector<Interval>& prior,
                             const std::vector<Interval>& readings) const;
 
-  /// Predicts from `box` at t0 under `input` (one value in the box, constant on [t0, t1]) and
-  /// corrects with the readings at t1.
+  /// Predicts from `box` at t0 under `input` (one value in the box, constant on [t0, t1], or
+  /// varying within `variation` as ValidatedIntegrator::advance allows) and corrects with the
+  /// readings at t1.
   ObserverUpdate update(const std::vector<Interval>& box, const std::vector<Interval>& input,
-                        double t0, double t1, const std::vector<Interval>& readings);
+                        double t0, double t1, const std::vector<Interval>& readings,
+                        const std::vector<double>* variation = nullptr);
 
   const std::vector<int>& measured() const { return measured_; }
 

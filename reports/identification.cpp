@@ -121,7 +121,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
         quick.windows = {quick.windows.front()};
         double a = 0.0;
         for (; a <= 0.512; a = a == 0.0 ? 0.001 : 2.0 * a) {
-          const OeProblem trial = pendulum_oe_problem(rp, ep, {a, a / 8.0});
+          const OeProblem trial = pendulum_oe_problem(rp, ep, {a, a / 8.0}, s.varying_model_error);
           OutputErrorSummary qs;
           const ParamBox b = output_error_hull(trial, start, s.method == "both" ? &data : nullptr,
                                                s.model_error, quick, qs);
@@ -135,7 +135,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
       } else {
         oe_error = s.model_error;
       }
-      const OeProblem problem = pendulum_oe_problem(rp, ep, oe_error);
+      const OeProblem problem = pendulum_oe_problem(rp, ep, oe_error, s.varying_model_error);
       oe_box = output_error_hull(
           problem, start, s.method == "both" ? &data : nullptr, s.model_error, s.oe, oe_summary,
           [&](const OePass& pass) {

@@ -27,6 +27,9 @@ struct IdentificationSettings {
   bool auto_error = true;       ///< model error: the smallest consistent one times `margin`
   std::vector<double> model_error{0.002, 0.0005};  ///< given (N*m), when not auto
   double margin = 1.5;
+  /// Output error's model-error torques free to vary within each sample period (any function
+  /// within the bounds) instead of held per period (pendulum_oe_problem's `varying`).
+  bool varying_model_error = false;
   std::string contractor = "lp";
   SiviaOptions sivia;
   OutputErrorOptions oe;

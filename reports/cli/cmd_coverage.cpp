@@ -33,6 +33,7 @@ struct CoverageCliOptions {
   std::string png;
   std::string model_error;
   std::string y0;
+  bool varying_model_error = false;
   CoverageOptions coverage;
 };
 
@@ -63,8 +64,10 @@ int run_coverage(const CoverageCliOptions& o) {
   std::vector<reports::CoverageRow> rows;
   nlohmann::json out = {{"recordings", nlohmann::json::array()}};
   for (std::size_t r = 0; r < recs.size(); ++r) {
-    const OeProblem problem = y0.empty() ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, error)
-                                         : pendulum_oe_problem_from_start({&recs[r]}, y0, error);
+    const bool vary = o.varying_model_error;
+    const OeProblem problem = y0.empty()
+                                  ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, error, vary)
+                                  : pendulum_oe_problem_from_start({&recs[r]}, y0, error, vary);
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
     const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
@@ -181,6 +184,9 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("--png", o->png, "Folder for one figure per recording");
   app->add_option("--model-error", o->model_error,
                   "Disturbance torques arm,pendulum (N*m); default: from the parameter file");
+  app->add_flag("--varying-model-error", o->varying_model_error,
+                "Prove the tubes for disturbance torques that vary within each sample period "
+                "(any function within the bounds); default: held per period, like the input");
   app->add_option(
       "--y0", o->y0,
       "The state box at the first sample (e.g. released at rest: "
@@ -214,6 +220,11 @@ Subcommand add_coverage(CLI::App& root) {
       ->default_str("share");
   // The integrator's settings, with coverage's defaults (64 remainder steps, 64 input symbols).
   add_integrator_options(*app, o->coverage.integrator);
+  app->add_option("--variation-interval", o->coverage.integrator.variation_interval,
+                  "With --varying-model-error: bound the disturbance's variation over pieces of "
+                  "at most this length (s), each with a symbol of its own (the bound grows with "
+                  "the length squared; shorter pieces cost time)")
+      ->capture_default_str();
   return {app, [o] { return run_coverage(*o); }};
 }
 

@@ -40,6 +40,7 @@ struct IdentifyOptions {
   std::string method = "both";
   std::string model_error_text = "auto";
   double model_error_margin = 1.5;
+  bool varying_model_error = false;
   std::vector<double> model_error{0.002, 0.0005};
   OutputErrorOptions oe;
   std::string prior;
@@ -99,6 +100,7 @@ int run_identify(IdentifyOptions o) {
   settings.auto_error = auto_error;
   settings.model_error = o.model_error;
   settings.margin = o.model_error_margin;
+  settings.varying_model_error = o.varying_model_error;
   settings.contractor = o.contractor;
   settings.sivia = o.sivia;
   settings.oe = o.oe;
@@ -145,6 +147,9 @@ Subcommand add_identify(CLI::App& root) {
   app->add_option("--model-error-margin", o->model_error_margin,
                   "Margin on the automatic model error")
       ->capture_default_str();
+  app->add_flag("--varying-model-error", o->varying_model_error,
+                "Output error: the model-error torques may vary within each sample period (any "
+                "function within the bounds); default: held per period, like the input");
   app->add_option("--method", o->method,
                   "oe (output error on the angles), idm (inverse dynamics) or both (intersection)")
       ->capture_default_str();

@@ -178,6 +178,39 @@ TEST(Coverage, HorizonTubesFromTheObserverCoverAWhiteNoiseRecording) {
   EXPECT_LT(w.n_q, w.n_t);
 }
 
+// A model error that is not held: the scipy recording's arm is pushed by +-10 mN m switching sign
+// at 3 random times inside every 10 ms sample period (its first 3 s). With that allowance declared
+// varying, the true point's observer is never refuted and its tubes cover every sample they
+// reach; with a quarter of it the readings refute the observer (the check has teeth).
+TEST(Coverage, AVaryingModelErrorWithinItsAllowanceIsNeverRefuted) {
+  const std::string path = std::string(VNMPC_FIXTURES) + "/disturbed_100hz";
+  Recording rec = load_recording(path + ".csv", "spec");
+  keep_first_seconds(rec, 3.0);  // of 6 s, to keep the test short
+  FurutaPendulum model;
+  const std::vector<Interval> truth = load_parameter_set(path + ".truth.json", model).values;
+  const std::vector<Interval> at_rest = {Interval(-1e-3, 1e-3), Interval(-0.01, 0.01),
+                                         Interval(-1e-3, 1e-3), Interval(-0.01, 0.01)};
+  CoverageOptions o;
+  o.horizon = 0.16;
+  o.observer = true;
+  const OeProblem problem = pendulum_oe_problem_from_start({&rec}, at_rest, {0.01, 0.0}, true);
+  ASSERT_EQ(problem.series.front().variation.size(), 2u);
+  const CoverageResult c = coverage(problem, truth, o).front();
+  std::printf(
+      "[coverage] varying +-10 mN m at 100 Hz, the truth from the observer: %ld of %ld "
+      "samples reached, %ld covered, observed to %.2f s (%.1f s)\n",
+      c.n_t, c.samples, c.n_q, c.observed_to, c.seconds);
+  EXPECT_TRUE(c.observer_stop.empty()) << c.observer_stop;
+  EXPECT_EQ(c.n_q, c.n_t);
+  EXPECT_GT(c.n_t, c.samples / 2);  // measured: 203 of 300
+
+  const OeProblem less = pendulum_oe_problem_from_start({&rec}, at_rest, {0.0025, 0.0}, true);
+  const CoverageResult w = coverage(less, truth, o).front();
+  std::printf("[coverage] the same with +-2.5 mN m declared: observer %s\n",
+              w.observer_stop.c_str());
+  EXPECT_FALSE(w.observer_stop.empty());
+}
+
 // Horizon mode over a box too wide for one tube per restart: cutting each restart into pieces
 // reaches more samples, and the joint tube holds every trajectory sampled from the box and the
 // restart's state box.

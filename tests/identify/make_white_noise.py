@@ -7,7 +7,9 @@ held for each sample period:
   - white_noise_{100,500}hz: drawn uniformly in [-2.5, 2.5] V every sample (content up to fs/2,
     far above the filters' 15 Hz cut-off), as the QUBE's white-noise files;
   - steps_500hz: two slow sines plus a +-1.5 V square wave switching every 1.5 s (out-of-band
-    content only around the switches).
+    content only around the switches);
+  - disturbed_100hz: white noise as above plus an arm disturbance torque of +-10 mN m that
+    switches sign at 3 random times inside every sample period (a model error that is not held).
 Used by tests/filters/derivative_pipeline_test.cpp and tests/identify/identify_test.cpp: the
 filters' bounds break under such inputs, and the input's own check must say where.
 
@@ -29,10 +31,10 @@ CPR = 2048
 here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures")
 
 
-def rhs(_, y, v):
+def rhs(_, y, v, w=0.0):
     mu1, mu2, mu3, mu4, mug, fv1, fv2 = (P[k] for k in ("mu1", "mu2", "mu3", "mu4", "mug", "fv1", "fv2"))
     s, c = np.sin(y[2]), np.cos(y[2])
-    tau = KT * (v - KM * y[1]) / RM
+    tau = KT * (v - KM * y[1]) / RM + w
     m11, m12, m22 = mu2 + mu1 * s * s, mu3 * c, mu4
     r1 = mu3 * s * y[3] ** 2 - 2 * mu1 * s * c * y[1] * y[3] + tau - fv1 * y[1]
     r2 = mu1 * s * c * y[1] ** 2 - fv2 * y[3] - mug * s
@@ -40,7 +42,9 @@ def rhs(_, y, v):
     return [y[1], (m22 * r1 - m12 * r2) / det, y[3], (m11 * r2 - m12 * r1) / det]
 
 
-def record(name, fs, seconds, voltage):
+def record(name, fs, seconds, voltage, disturbance=None):
+    """disturbance: (W, rng): an arm torque of +-W N m that switches sign at 3 random times in
+    every sample period (not held: the model error a tube must hold as varying)."""
     n = int(round(seconds * fs)) + 1
     v = voltage(np.arange(n) / fs)
     y, h = np.zeros(4), 1.0 / fs
@@ -50,7 +54,17 @@ def record(name, fs, seconds, voltage):
         rows.append((k * h, np.floor(y[0] / step) * step, np.floor(y[2] / step) * step, v[k]))
         before, after = rhs(0, y, v[k - 1] if k > 0 else v[k]), rhs(0, y, v[k])
         states.append((k * h, *y, before[1], after[1], before[3], after[3]))
-        y = solve_ivp(rhs, (0, h), y, args=(v[k],), rtol=1e-11, atol=1e-13).y[:, -1]
+        if disturbance is None:
+            y = solve_ivp(rhs, (0, h), y, args=(v[k],), rtol=1e-11, atol=1e-13).y[:, -1]
+            continue
+        big_w, rng = disturbance
+        cuts = np.concatenate(([0.0], np.sort(rng.uniform(0.0, h, 3)), [h]))
+        sign = rng.choice([-1.0, 1.0])
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            if b > a:
+                y = solve_ivp(rhs, (0, b - a), y, args=(v[k], sign * big_w), rtol=1e-11,
+                              atol=1e-13).y[:, -1]
+            sign = -sign
     name = os.path.join(here, name)
     with open(name + ".csv", "w") as f:
         f.write("t,y1,y3,voltage\n")
@@ -73,4 +87,6 @@ record("white_noise_100hz", 100.0, 15.0, lambda t: np.random.default_rng(1).unif
 record("white_noise_500hz", 500.0, 6.0, lambda t: np.random.default_rng(2).uniform(-2.5, 2.5, t.size))
 record("steps_500hz", 500.0, 6.0, lambda t: 1.5 * np.sin(2 * np.pi * 0.7 * t) + np.sin(2 * np.pi * 1.9 * t)
        + 1.5 * np.where(np.floor(t / 1.5) % 2 == 0, 1.0, -1.0))
+record("disturbed_100hz", 100.0, 6.0, lambda t: np.random.default_rng(3).uniform(-2.5, 2.5, t.size),
+       (0.01, np.random.default_rng(4)))
 print("wrote", here)
