@@ -29,7 +29,12 @@ struct SimulateOptions {
   std::string out;
   std::string png;
   bool state_symbols = true;
-  ValidatedIntegratorOptions integrator;
+  bool input_varies = false;
+  ValidatedIntegratorOptions integrator = [] {
+    ValidatedIntegratorOptions i;
+    i.variation_interval = 0.002;  // only used with --input-varies
+    return i;
+  }();
 };
 
 int run_simulate(const SimulateOptions& o) {
@@ -102,8 +107,13 @@ int run_simulate(const SimulateOptions& o) {
   status("simulate: " + std::to_string(seg_end.size()) +
          " input segment(s) to t = " + reports::fmt(o.t_end, 6) + " s");
   for (std::size_t j = 0; j < seg_end.size(); ++j) {
+    // --input-varies: the input is any function within the segment's box, not one value.
+    std::vector<double> variation;
+    for (const Interval& u : seg_input[j])
+      variation.push_back((Interval(u.hi()) - Interval(u.lo())).hi());
     const ValidatedIntegratorSummary s =
-        integrator.advance(state, params.values, seg_input[j], seg_end[j], &tube);
+        integrator.advance(state, params.values, seg_input[j], seg_end[j], &tube, nullptr,
+                           o.input_varies ? &variation : nullptr);
     total.steps += s.steps;
     total.seconds += s.seconds;
     if (!s.ok()) {
@@ -183,7 +193,15 @@ Subcommand add_simulate(CLI::App& root) {
          "small boxes (with --remainder-symbols 16..64, a 1 % box swings 4 s)")
       ->check(CLI::IsMember({"on", "off"}))
       ->default_str("on");
+  app->add_flag("--input-varies", o->input_varies,
+                "The input may vary within its box at any time (a disturbance: any function), "
+                "instead of one unknown value per segment or control step");
   add_integrator_options(*app, o->integrator);
+  app->add_option("--variation-interval", o->integrator.variation_interval,
+                  "With --input-varies: bound the variation's effect over pieces of at most this "
+                  "length (s), each with a value of its own (the bound grows with the length "
+                  "squared)")
+      ->capture_default_str();
   return {app, [o] { return run_simulate(*o); }};
 }
 
