@@ -123,15 +123,30 @@ std::size_t cut_component(const Piece& piece, const std::vector<Interval>& whole
   return best > 1e-9 ? j : whole.size();
 }
 
+/// Contracts a piece's parameters to the certified hull of their part of the identified set (no
+/// set: unchanged). False when the set's rows prove the piece holds none of its parameters.
+bool contract(const PolytopeHull* set, std::size_t np, Piece& piece) {
+  if (set == nullptr) return true;
+  const ParamBox p(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
+  const ParamBox c = set->hull(p);
+  if (c.size() != np || c[0].is_empty()) return false;
+  for (std::size_t j = 0; j < np; ++j) {
+    piece.p[j] = intersect(piece.p[j], c[j]);
+    if (piece.p[j].is_empty()) return false;
+  }
+  return true;
+}
+
 /// The pieces of one tube from sample `first` to `last`: the box `whole` (parameters, then the
-/// initial state) is cut into pieces (they cover it) until every piece reaches `last`, there are
-/// `max_pieces`, or `max_seconds` have passed since `start`. Each round cuts the pieces that
-/// stopped first (as many as there are workers for their halves) and runs the halves in parallel.
+/// initial state) is cut into pieces (they cover it, or with `set` its part of the set) until
+/// every piece reaches `last`, there are `max_pieces`, or `max_seconds` have passed since
+/// `start`. Each round cuts the pieces that stopped first (as many as there are workers for
+/// their halves) and runs the halves in parallel.
 template <class Integrators>
 std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t np, int state,
                         int first, int last, const std::vector<Interval>& whole, int max_pieces,
-                        bool cut_by_share, std::chrono::steady_clock::time_point start,
-                        double max_seconds) {
+                        bool cut_by_share, const PolytopeHull* set,
+                        std::chrono::steady_clock::time_point start, double max_seconds) {
   std::vector<Piece> pieces(1);
   pieces[0].p = whole;
   pieces[0].reached = first;
@@ -159,12 +174,23 @@ std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t
       const std::size_t j = cut_component(pieces[k], whole, np, cut_by_share);
       if (j == whole.size()) continue;  // a point: nothing to cut
       auto [lo, hi] = pieces[k].p[j].bisect();
-      Piece b = pieces[k];  // both halves start from the parent's tube (see run_piece)
-      pieces[k].p[j] = lo;
+      Piece a = pieces[k];  // both halves start from the parent's tube (see run_piece)
+      Piece b = pieces[k];
+      a.p[j] = lo;
       b.p[j] = hi;
-      pieces.push_back(std::move(b));
+      // A cut of a parameter: each half keeps only its part of the identified set. A half the
+      // set's rows disprove holds no parameter of it and is dropped. (The pieces are hulls of
+      // parts of a convex set, so both halves of a cut meet it and this does not happen with
+      // exact bounds; not both, which would prove the parent empty: keep the parent then.)
+      const bool keep_a = j >= np || contract(set, np, a);
+      const bool keep_b = j >= np || contract(set, np, b);
+      if (!keep_a && !keep_b) continue;
+      pieces[k] = std::move(keep_a ? a : b);
       pending.push_back(k);
-      pending.push_back(pieces.size() - 1);
+      if (keep_a && keep_b) {
+        pieces.push_back(std::move(b));
+        pending.push_back(pieces.size() - 1);
+      }
     }
     if (pending.empty()) break;
   }
@@ -173,12 +199,22 @@ std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t
 
 }  // namespace
 
-std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector<Interval>& params,
+std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector<Interval>& box,
                                      const CoverageOptions& o) {
   if (const std::string why = o.validate(); !why.empty())
     throw std::invalid_argument("CoverageOptions: " + why);
-  if (problem.model == nullptr || static_cast<int>(params.size()) != problem.model->n_params())
+  if (problem.model == nullptr || static_cast<int>(box.size()) != problem.model->n_params())
     throw std::invalid_argument("expected a model and a box of its parameters");
+  std::vector<Interval> params = box;
+  if (o.parameter_set != nullptr) {
+    Piece whole;
+    whole.p = box;
+    if (!contract(o.parameter_set, box.size(), whole))
+      throw std::invalid_argument(
+          "the parameter box holds none of its identified set (the set's rows refute every "
+          "parameter of it)");
+    params = whole.p;
+  }
   if (o.counted >= static_cast<int>(problem.measured.size()))
     throw std::invalid_argument("expected the counted component among the measured ones");
   const int state = problem.measured[static_cast<std::size_t>(o.counted)];
@@ -303,8 +339,9 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
         std::vector<Interval> box(params);
         const std::vector<Interval>& y0 = state_box(first);
         box.insert(box.end(), y0.begin(), y0.end());
-        pavings[w] = pave(integrators, s, np, state, first, last, box, o.horizon_pieces,
-                          o.cut_by_share, start, std::numeric_limits<double>::infinity());
+        pavings[w] =
+            pave(integrators, s, np, state, first, last, box, o.horizon_pieces, o.cut_by_share,
+                 o.parameter_set, start, std::numeric_limits<double>::infinity());
       });
       r.samples = expected;
       for (std::size_t w = 0; w < windows.size(); ++w) {
@@ -323,9 +360,12 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       const auto& y0 = s.states[static_cast<std::size_t>(first)];
       whole.insert(whole.end(), y0.begin(), y0.end());
       r.t_start = s.t[static_cast<std::size_t>(first)];
-      const std::vector<Piece> pieces = pave(integrators, s, np, state, first, n - 1, whole,
-                                             o.max_pieces, o.cut_by_share, start, o.max_seconds);
+      const std::vector<Piece> pieces =
+          pave(integrators, s, np, state, first, n - 1, whole, o.max_pieces, o.cut_by_share,
+               o.parameter_set, start, o.max_seconds);
       r.pieces = static_cast<int>(pieces.size());
+      for (const Piece& piece : pieces)
+        r.piece_params.emplace_back(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
       r.t_reached = s.t[static_cast<std::size_t>(join(pieces, first, n - 1))];
       r.samples = n - 1;
     }

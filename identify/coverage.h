@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "identify/output_error.h"
+#include "identify/polytope_hull.h"
 #include "model/validated_integrator.h"
 
 namespace vnmpc {
@@ -53,6 +54,13 @@ struct CoverageOptions {
   /// premise the tubes test anyway). It stops where it cannot validate a period or the readings
   /// refute it (CoverageResult::observed_to); later samples start no restart.
   bool observer = false;
+  /// The identified set the parameter box is the hull of (identify/polytope_hull.h: the rows of
+  /// the equations of motion that can cut the box; null: the whole box). Each half of a cut
+  /// parameter box is contracted to the certified hull of its part of the set, and a half proved
+  /// to hold none of it is dropped: the tubes then cover every parameter of the set, not of its
+  /// hull box. The set is thin along directions no axis-aligned box follows (mu4 against mug), so
+  /// the pieces come out several times narrower than the cut alone makes them.
+  const PolytopeHull* parameter_set = nullptr;
   ValidatedIntegratorOptions integrator = default_integrator();
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
   /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of
@@ -72,6 +80,9 @@ struct CoverageResult {
   int pieces = 0;           ///< pieces (paper mode; horizon mode: the most of any restart)
   int restarts = 0;         ///< horizon tubes (horizon mode)
   int failed_restarts = 0;  ///< horizon tubes cut short (their samples past the cut not counted)
+  /// Paper mode: each piece's parameter box. Together they hold every parameter of the box, or
+  /// with Options::parameter_set every parameter of the set.
+  std::vector<std::vector<Interval>> piece_params;
   /// Options::observer: the time up to which the observer's boxes are proved, and why it stopped
   /// (empty: at the series' end).
   double observed_to = 0.0;

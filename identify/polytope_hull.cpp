@@ -363,4 +363,42 @@ ParamBox PolytopeHull::hull(const ParamBox& box, PolytopeHullStats* stats, const
   return out;
 }
 
+std::vector<LinearConstraint> cutting_constraints(const IdmData& data,
+                                                  const std::vector<double>& eps,
+                                                  const ParamBox& box) {
+  std::vector<LinearConstraint> out;
+  for (const IdmRow& row : data.rows) {
+    const Interval e(-eps[static_cast<std::size_t>(row.equation)],
+                     eps[static_cast<std::size_t>(row.equation)]);
+    const Interval b = row.b + e;
+    // The row holds at p when inf([a].p + b) <= 0 <= sup([a].p + b). Over the box, the largest
+    // inf is at most b_lo + sum_j min(max a_lo p_j, max a_hi p_j), the smallest sup at least
+    // b_hi + sum_j max(min a_lo p_j, min a_hi p_j) (both rounded outward).
+    Interval largest_inf(b.lo()), smallest_sup(b.hi());
+    for (std::size_t j = 0; j < box.size(); ++j) {
+      const Interval lo = Interval(row.a[j].lo()) * box[j];
+      const Interval hi = Interval(row.a[j].hi()) * box[j];
+      largest_inf = largest_inf + Interval(std::min(lo.hi(), hi.hi()));
+      smallest_sup = smallest_sup + Interval(std::max(lo.lo(), hi.lo()));
+    }
+    if (largest_inf.hi() <= 0.0 && smallest_sup.lo() >= 0.0) continue;  // holds on the whole box
+    out.push_back({row.a, b});
+  }
+  return out;
+}
+
+IdmData constraint_data(const std::vector<LinearConstraint>& constraints,
+                        const std::vector<std::string>& names) {
+  IdmData data;
+  data.param_names = names;
+  for (const LinearConstraint& c : constraints) {
+    IdmRow row;
+    row.a = c.a;
+    row.b = c.b;
+    row.integrated = true;  // no measurement-box centre
+    data.rows.push_back(std::move(row));
+  }
+  return data;
+}
+
 }  // namespace vnmpc

@@ -20,6 +20,7 @@
 #include "identify/idm_data.h"
 #include "identify/sivia.h"
 #include "model/interval.h"
+#include "model/parameter_set.h"
 
 namespace vnmpc {
 
@@ -70,5 +71,16 @@ class PolytopeContractor final : public Contractor {
  private:
   PolytopeHull hull_;
 };
+
+/// The rows of `data` that can cut `box`, as constraints of a parameter set (the row's eps folded
+/// into b): a row dropped here holds at every p of the box (bounded with outward rounding), so
+/// within the box, and within any part of it, the kept rows describe the same set as all of them.
+std::vector<LinearConstraint> cutting_constraints(const IdmData& data,
+                                                  const std::vector<double>& eps,
+                                                  const ParamBox& box);
+
+/// The constraints of a parameter set as rows for PolytopeHull (one equation, eps 0).
+IdmData constraint_data(const std::vector<LinearConstraint>& constraints,
+                        const std::vector<std::string>& names);
 
 }  // namespace vnmpc

@@ -1,5 +1,6 @@
 #include "model/parameter_set.h"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -34,6 +35,22 @@ std::pair<int, int> locate_key(std::string_view text, const std::string& key) {
   const std::string quoted = "\"" + key + "\"";
   const std::size_t at = text.find(quoted);
   return line_column(text, at == std::string_view::npos ? 0 : at);
+}
+
+// Where row `index` (1-based) of "constraints"."rows" starts in the text (the "constraints" key if
+// it cannot be found: a row that is not an array).
+std::pair<int, int> locate_row(std::string_view text, std::size_t index) {
+  const std::size_t key = text.find("\"constraints\"");
+  const std::size_t rows = key == std::string_view::npos ? key : text.find("\"rows\"", key);
+  const std::size_t open = rows == std::string_view::npos ? rows : text.find('[', rows);
+  if (open == std::string_view::npos) return locate_key(text, "constraints");
+  int depth = 0;
+  std::size_t seen = 0;
+  for (std::size_t i = open; i < text.size(); ++i) {
+    if (text[i] == '[' && ++depth == 2 && ++seen == index) return line_column(text, i);
+    if (text[i] == ']' && --depth == 0) break;
+  }
+  return locate_key(text, "constraints");
 }
 
 }  // namespace
@@ -118,6 +135,39 @@ ParameterSet parse_parameter_set(std::string_view text, const std::string& sourc
       fail(source, l, c, "unknown parameter \"" + key + "\" for model " + model.name());
     }
   }
+  if (doc.contains("constraints")) {
+    const auto [l, c] = locate_key(text, "constraints");
+    const auto& cj = doc["constraints"];
+    if (!cj.is_object() || !cj.contains("rows") || !cj["rows"].is_array())
+      fail(source, l, c, "expected \"constraints\": {\"rows\": [[...], ...]}");
+    const std::size_t k = set.names.size();
+    std::size_t index = 0;
+    for (const auto& row : cj["rows"]) {
+      ++index;
+      const auto [rl, rc] = locate_row(text, index);
+      const std::string which = "\"constraints\" row " + std::to_string(index) + ": ";
+      if (!row.is_array() || row.size() != 2 * k + 2)
+        fail(source, rl, rc, which + "expected " + std::to_string(2 * k + 2) + " numbers");
+      std::vector<double> v;
+      for (const auto& x : row) {
+        if (!x.is_number()) fail(source, rl, rc, which + "expected numbers");
+        v.push_back(x.get<double>());
+        if (!std::isfinite(v.back())) fail(source, rl, rc, which + "expected finite numbers");
+      }
+      LinearConstraint lc;
+      for (std::size_t i = 0; i <= k; ++i) {
+        if (v[2 * i] > v[2 * i + 1])
+          fail(source, rl, rc, which + "expected lo <= hi in pair " + std::to_string(i + 1));
+        const Interval x(v[2 * i], v[2 * i + 1]);
+        if (i < k) {
+          lc.a.push_back(x);
+        } else {
+          lc.b = x;
+        }
+      }
+      set.constraints.push_back(std::move(lc));
+    }
+  }
   return set;
 }
 
@@ -145,7 +195,29 @@ std::string to_json(const ParameterSet& set) {
         << format_bound(set.values[i].hi(), true) << "]" << (i + 1 < set.names.size() ? "," : "")
         << "\n";
   }
-  out << "  }\n}\n";
+  out << "  }";
+  if (!set.constraints.empty())
+    out << ",\n  \"constraints\": {\n    \"rows\": " << constraint_rows_json(set.constraints, 4)
+        << "\n  }";
+  out << "\n}\n";
+  return out.str();
+}
+
+std::string constraint_rows_json(const std::vector<LinearConstraint>& rows, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent) + 2, ' ');
+  std::ostringstream out;
+  out << "[";
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (const Interval& a : rows[r].a) {
+      row.push_back(a.lo());
+      row.push_back(a.hi());
+    }
+    row.push_back(rows[r].b.lo());
+    row.push_back(rows[r].b.hi());
+    out << (r == 0 ? "\n" : ",\n") << pad << row.dump();
+  }
+  out << "\n" << std::string(static_cast<std::size_t>(indent), ' ') << "]";
   return out.str();
 }
 

@@ -1,6 +1,9 @@
 #pragma once
 // Parameter sets (SPEC §7): a box of the model's parameters, read from and written to
-// {"model": "furuta-pendulum", "parameters": {"mu1": [lo, hi], ...}} (a point is [v, v]).
+// {"model": "furuta-pendulum", "parameters": {"mu1": [lo, hi], ...}} (a point is [v, v]),
+// optionally with the interval-linear constraints that make the set smaller than its box
+// ("constraints": {"rows": [[a1_lo, a1_hi, ..., ak_lo, ak_hi, b_lo, b_hi], ...]}: each row states
+// that a . p + b = 0 for some a in [a] and b in [b], the parameters in the model's order).
 
 #include <string>
 #include <string_view>
@@ -11,10 +14,20 @@
 
 namespace vnmpc {
 
+/// One interval-linear constraint on the parameters: a . p + b = 0 for some a in `a`, b in `b`
+/// (Oettli-Prager; a model-error allowance e is folded into b as [-e, e]).
+struct LinearConstraint {
+  std::vector<Interval> a;  ///< one coefficient per parameter, in the model's order
+  Interval b;
+};
+
 struct ParameterSet {
   std::string model;
   std::vector<std::string> names;  ///< in the model's parameter order
   std::vector<Interval> values;    ///< one box per parameter
+  /// The set is the parameters of the box that satisfy every constraint (none: the whole box).
+  /// identify writes the rows of the equations of motion that can cut its box.
+  std::vector<LinearConstraint> constraints;
 
   /// The midpoint of every box, as point intervals.
   ParameterSet midpoint() const;
@@ -31,14 +44,20 @@ class ParameterFileError : public std::invalid_argument {
 };
 
 /// Parses JSON text (`source` names it in messages) for `model`: every parameter must be
-/// present exactly once, as [lo, hi] with lo <= hi, finite.
+/// present exactly once, as [lo, hi] with lo <= hi, finite; "constraints", if present, as
+/// above (2 k + 2 finite numbers per row, each pair lo <= hi).
 ParameterSet parse_parameter_set(std::string_view text, const std::string& source,
                                  const OdeModel& model);
 
 /// `spec` is a built-in name (`paper`) or a JSON file path.
 ParameterSet load_parameter_set(const std::string& spec, const OdeModel& model);
 
-/// JSON text in the SPEC §7 format, bounds printed outward.
+/// JSON text in the SPEC §7 format, bounds printed outward (constraints: the doubles themselves,
+/// one row per line).
 std::string to_json(const ParameterSet& set);
+
+/// The "rows" text of constraints, one row per line at `indent` spaces (for writers that embed
+/// them in a larger document).
+std::string constraint_rows_json(const std::vector<LinearConstraint>& rows, int indent);
 
 }  // namespace vnmpc

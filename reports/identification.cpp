@@ -289,6 +289,17 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   ej["parameters"] = ep;
   ej["sivia_width_ratio"] = er;
   sj["polytope_hull"] = ej;
+  if (!hull.empty() && !hull[0].is_empty()) {
+    r.constraints = cutting_constraints(data, s.model_error, hull);
+    sj["constraints"] = {
+        {"note",
+         "the identified set is the parameters of the box that satisfy every row: a.p + b = 0 "
+         "for some a, b in the row's intervals (a1_lo, a1_hi, ..., b_lo, b_hi; parameters in "
+         "the model's order; the model-error allowances folded into b). Only the rows of the "
+         "IDM and integrated equations that can cut the box are kept; output error's narrowing "
+         "is in the box"},
+        {"count", r.constraints.size()}};  // the rows: sivia_text()
+  }
   nlohmann::json lj;
   lj["model"] = model.name();
   nlohmann::json lp = nlohmann::json::object(), ls = nlohmann::json::object();
@@ -401,6 +412,29 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   r.table1_csv = csv.str();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return r;
+}
+
+std::string sivia_text(const IdentificationResult& r, const nlohmann::json& sj) {
+  // The constraints last (they run to thousands of lines), their rows one per line.
+  nlohmann::json head = sj;
+  const bool rows = head.contains("constraints");
+  nlohmann::json constraints = rows ? head["constraints"] : nlohmann::json();
+  head.erase("constraints");
+  std::string text = head.dump(2);
+  if (rows) {
+    constraints.erase("rows");
+    std::string block = constraints.dump(2);  // {"count": ..., "note": ...}
+    block.pop_back();                         // its closing brace
+    while (!block.empty() && (block.back() == '\n' || block.back() == ' ')) block.pop_back();
+    // Indent the block one level and add the rows.
+    std::string indented;
+    for (const char c : block) indented += c == '\n' ? std::string("\n  ") : std::string(1, c);
+    text.pop_back();  // the document's closing brace
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    text += ",\n  \"constraints\": " + indented +
+            ",\n    \"rows\": " + constraint_rows_json(r.constraints, 4) + "\n  }\n}";
+  }
+  return text + "\n";
 }
 
 std::string inconsistency(const IdentificationResult& r) {

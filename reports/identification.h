@@ -51,6 +51,10 @@ struct IdentificationResult {
   /// The disturbance torques for tubes of the box (N*m): the largest allowance it was
   /// identified under (IDM, output error, integrated rows).
   std::vector<double> tube_error;
+  /// The rows of the equations of motion that can cut `hull` (identify/polytope_hull.h): the
+  /// identified set is the parameters of `hull` that satisfy them.
+  std::vector<LinearConstraint> constraints;
+  /// sivia.json without the constraints' rows (sivia_text() writes them in, one per line).
   nlohmann::json sivia_json, lsmi_json;
   std::string table1_md, table1_csv;
   std::vector<std::pair<std::string, std::vector<unsigned char>>> figures;
@@ -66,6 +70,10 @@ IdentificationResult identify_pendulum(
     const std::vector<Recording>& recordings, const std::vector<DerivativeEstimate>& estimates,
     const ParamBox& prior, IdentificationSettings s,
     const std::function<void(const std::string&)>& progress = {});
+
+/// The text of sivia.json: `sj` (r.sivia_json, perhaps amended) with r.constraints' rows, one
+/// row per line.
+std::string sivia_text(const IdentificationResult& r, const nlohmann::json& sj);
 
 /// Why the answer is empty, for the "inconsistent" message (empty string if it is not).
 std::string inconsistency(const IdentificationResult& r);

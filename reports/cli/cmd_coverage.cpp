@@ -34,6 +34,7 @@ struct CoverageCliOptions {
   std::string model_error;
   std::string y0;
   bool varying_model_error = false;
+  bool constraints = true;
   CoverageOptions coverage;
 };
 
@@ -43,6 +44,11 @@ int run_coverage(const CoverageCliOptions& o) {
   const std::vector<double> error = model_error_of(o.params, o.model_error);
   CoverageOptions copt = o.coverage;
   copt.horizon = o.horizon;
+  // The identified set within the box (the parameter file's constraints): pieces of the box are
+  // contracted to it.
+  const IdmData set_rows = constraint_data(params.constraints, params.names);
+  const PolytopeHull set(set_rows, {0.0, 0.0});
+  if (o.constraints && !params.constraints.empty()) copt.parameter_set = &set;
   if (const std::string why = copt.validate(); !why.empty()) throw UsageError(why);
   std::vector<Interval> y0;
   if (!o.y0.empty()) {
@@ -70,7 +76,12 @@ int run_coverage(const CoverageCliOptions& o) {
                                   : pendulum_oe_problem_from_start({&recs[r]}, y0, error, vary);
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
-    const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
+    std::vector<CoverageResult> res;
+    try {
+      res = coverage(problem, params.values, copt);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(o.params + ": " + e.what() + " (or give --constraints off)");
+    }
     for (const auto& c : res) {
       if (copt.observer && !c.observer_stop.empty())
         status("coverage: " + recs[r].source + ": the observer stopped (" + c.observer_stop +
@@ -184,6 +195,13 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("--png", o->png, "Folder for one figure per recording");
   app->add_option("--model-error", o->model_error,
                   "Disturbance torques arm,pendulum (N*m); default: from the parameter file");
+  app->add_option_function<std::string>(
+         "--constraints", [o](const std::string& v) { o->constraints = v == "on"; },
+         "Cut the box into pieces of the identified set: each half of a cut is contracted by "
+         "the parameter file's constraints (identify writes them) and dropped where they refute "
+         "it; off: pieces of the whole box")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->default_str("on");
   app->add_flag("--varying-model-error", o->varying_model_error,
                 "Prove the tubes for disturbance torques that vary within each sample period "
                 "(any function within the bounds); default: held per period, like the input");

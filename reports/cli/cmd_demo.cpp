@@ -258,7 +258,7 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
   id = reports::identify_pendulum(d.train, ests, prior, settings, progress.line);
   for (const auto& [name, png] : id.figures)
     out.add(dir / name, std::string(png.begin(), png.end()));
-  out.add(dir / "sivia.json", id.sivia_json.dump(2) + "\n");
+  out.add(dir / "sivia.json", reports::sivia_text(id, id.sivia_json));
   out.add(dir / "lsmi.json", id.lsmi_json.dump(2) + "\n");
   out.add(dir / "table1.csv", id.table1_csv);
   std::ostringstream md;
@@ -301,9 +301,16 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     std::string name;
     std::vector<Interval> p;
     std::vector<double> error;
+    const PolytopeHull* constraints = nullptr;  // the identified set within the box
   };
+  // The identified set: the box's parameters that satisfy the rows that can cut it. Pieces of the
+  // box are contracted to it (CoverageOptions::parameter_set).
+  const IdmData id_rows = constraint_data(id.constraints, id.data.param_names);
+  const PolytopeHull id_set(id_rows, {0.0, 0.0});
   std::vector<Set> sets;
-  if (!id.hull.empty()) sets.push_back({"IA (ours)", id.hull, id.tube_error});
+  if (!id.hull.empty())
+    sets.push_back(
+        {"IA (ours)", id.hull, id.tube_error, id.constraints.empty() ? nullptr : &id_set});
   std::vector<Interval> lsmi;
   for (double v : id.lsmi.p) lsmi.push_back(Interval(v));
   sets.push_back({"LSMI", lsmi, {0.0, 0.0}});
@@ -353,20 +360,24 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         const std::vector<Interval> y0{Interval(-10.0, 10.0), Interval(0.0), Interval(-10.0, 10.0),
                                        Interval(0.0)};
         const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, set.error);
-        paper_row = row_of(coverage(p0, set.p, paper_mode), 0.0);
+        CoverageOptions one_tube = paper_mode;
+        one_tube.parameter_set = set.constraints;
+        paper_row = row_of(coverage(p0, set.p, one_tube), 0.0);
       }
       // Where the recorded input refutes the filters' speed bounds (the QUBE's white-noise
       // files), the restarts start from the guaranteed observer, run from rest at the first
       // sample (the recordings start at rest, ../shared/data/qube-servo2/README.md).
       const reports::CoverageRow h_row = [&] {
+        CoverageOptions restarts = horizon_mode;
+        restarts.parameter_set = set.constraints;
         if (!refuted) {
           const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, set.error);
-          return row_of(coverage(ph, set.p, horizon_mode), 0.16);
+          return row_of(coverage(ph, set.p, restarts), 0.16);
         }
         const std::vector<Interval> at_rest{Interval(-10.0, 10.0), Interval(-0.01, 0.01),
                                             Interval(-10.0, 10.0), Interval(-0.01, 0.01)};
         const OeProblem ph = pendulum_oe_problem_from_start({&rec}, at_rest, set.error);
-        CoverageOptions observed = horizon_mode;
+        CoverageOptions observed = restarts;
         observed.observer = true;
         return row_of(coverage(ph, set.p, observed), 0.16);
       }();

@@ -116,7 +116,7 @@ int run_identify(IdentifyOptions o) {
   const std::filesystem::path dir(o.out);
   for (const auto& [name, png] : r.figures)
     out.add(dir / name, std::string(png.begin(), png.end()));
-  out.add(dir / "sivia.json", sj.dump(2) + "\n");
+  out.add(dir / "sivia.json", reports::sivia_text(r, sj));
   out.add(dir / "lsmi.json", r.lsmi_json.dump(2) + "\n");
   out.add(dir / "table1.md", r.table1_md);
   out.add(dir / "table1.csv", r.table1_csv);

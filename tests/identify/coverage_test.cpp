@@ -15,7 +15,10 @@
 
 #include "filters/derivative_pipeline.h"
 #include "filters/synthetic_plant.h"
+#include "identify/idm_data.h"
+#include "identify/integral_rows.h"
 #include "identify/output_error.h"
+#include "identify/polytope_hull.h"
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
@@ -308,6 +311,121 @@ TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthI
   std::printf("[coverage] %d sampled states checked against the joint tube, %d outside\n", checked,
               escaped);
   EXPECT_GT(checked, 10000);
+  EXPECT_EQ(escaped, 0);
+}
+
+// Whether p satisfies every row: inf([a].p + b) <= 0 <= sup([a].p + b), in floating point (for
+// sampling; the rows' own intervals are outward).
+bool satisfies(const std::vector<LinearConstraint>& rows, const std::vector<double>& p) {
+  for (const auto& r : rows) {
+    double lo = r.b.lo(), hi = r.b.hi();
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      lo += std::min(r.a[j].lo() * p[j], r.a[j].hi() * p[j]);
+      hi += std::max(r.a[j].lo() * p[j], r.a[j].hi() * p[j]);
+    }
+    if (lo > 0.0 || hi < 0.0) return false;
+  }
+  return true;
+}
+
+// The identified set of an ideal-plant identification recording (IDM and integrated rows, their
+// exact polytope hull as the box), then scenario (a) of the same plant released at rest: the
+// rows that can cut the box describe the same set as all of them; pieces of the set (each cut's
+// halves contracted by the rows) carry the one tube further than pieces of the box; they hold
+// every parameter sampled from the set, and its trajectories lie in the tube.
+TEST(Coverage, PiecesOfTheIdentifiedSetReachFurtherThanPiecesOfItsBoxAndHoldItsTrajectories) {
+  PlantOptions po;
+  po.seed = 3;
+  po.ideal = true;
+  const SyntheticRecording id = generate_recording("identification", po);
+  const DerivativeEstimate est = estimate_derivatives(id.recording);
+  IdmData data;
+  append_pendulum_idm(id.recording, est, data);
+  ParamBox prior;
+  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  const IntegralRowOptions io;
+  append_pendulum_integral_rows(id.recording, est, io, data,
+                                integral_rows_allowance({&id.recording}, {&est}, io, prior));
+  const ParamBox box = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+  ASSERT_FALSE(box[0].is_empty());
+  const std::vector<LinearConstraint> kept = cutting_constraints(data, {0.0, 0.0}, box);
+  std::vector<LinearConstraint> all;
+  for (const IdmRow& row : data.rows) all.push_back({row.a, row.b});
+  std::printf("[coverage] %zu of %zu rows can cut the identified box\n", kept.size(), all.size());
+  EXPECT_LT(kept.size(), all.size() / 4);
+  EXPECT_TRUE(satisfies(kept, id.truth.params));
+  std::mt19937 rng(7);
+  int in_set = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const std::vector<double> p = sample_point(box, 128 + k, rng);
+    const bool by_kept = satisfies(kept, p);
+    ASSERT_EQ(by_kept, satisfies(all, p)) << k;
+    in_set += by_kept ? 1 : 0;
+  }
+  std::printf("[coverage] %d of 2000 random points of the box are in the set\n", in_set);
+  EXPECT_GT(in_set, 0);
+  EXPECT_LT(in_set, 200);  // the set is a small part of its box
+
+  SyntheticRecording r = ideal_recording("a");
+  ASSERT_EQ(r.truth.params, id.truth.params);  // the same plant (seed 3)
+  keep_first_seconds(r.recording, 1.2);
+  const OeProblem problem = from_rest(r);
+  const IdmData rows = constraint_data(kept, data.param_names);
+  const PolytopeHull set(rows, {0.0, 0.0});
+  CoverageOptions o;
+  o.max_pieces = 4;
+  o.integrator.max_input_symbols = 16;
+  o.integrator.remainder_symbol_steps = 8;
+  const CoverageResult of_box = coverage(problem, box, o).front();
+  o.parameter_set = &set;
+  const CoverageResult of_set = coverage(problem, box, o).front();
+  std::printf(
+      "[coverage] identified box from rest in (a), 4 pieces: of the box to %.3f s (%.1f s), of "
+      "the set to %.3f s (%.1f s)\n",
+      of_box.t_reached, of_box.seconds, of_set.t_reached, of_set.seconds);
+  EXPECT_GT(of_set.t_reached, of_box.t_reached + 0.05);
+  EXPECT_EQ(of_set.n_q, of_set.n_t);
+
+  // The pieces hold the set: 400 parameters drawn from it, each in some piece's box.
+  ASSERT_EQ(of_set.piece_params.size(), static_cast<std::size_t>(of_set.pieces));
+  int drawn = 0, uncovered = 0;
+  for (int k = 0; drawn < 400 && k < 2000000; ++k) {
+    const std::vector<double> p = sample_point(box, 128 + k, rng);
+    if (!satisfies(kept, p)) continue;
+    ++drawn;
+    bool in_some = false;
+    for (const auto& piece : of_set.piece_params) {
+      bool in = true;
+      for (std::size_t j = 0; j < p.size(); ++j) in = in && piece[j].contains(p[j]);
+      in_some = in_some || in;
+    }
+    uncovered += in_some ? 0 : 1;
+  }
+  std::printf("[coverage] %d parameters drawn from the set, %d in no piece\n", drawn, uncovered);
+  EXPECT_EQ(drawn, 400);
+  EXPECT_EQ(uncovered, 0);
+
+  // And their trajectories lie in the tube.
+  const OeSeries& s = problem.series.front();
+  int checked = 0, escaped = 0, sampled = 0;
+  for (int k = 0; sampled < 40 && k < 200000; ++k) {
+    const std::vector<double> p = sample_point(box, 128 + k, rng);
+    if (!satisfies(kept, p)) continue;
+    ++sampled;
+    const auto& y0 = s.states.front();
+    std::vector<double> y{
+        y0[0].lo() + std::uniform_real_distribution<double>(0, 1)(rng) * y0[0].width(), 0.0,
+        y0[2].lo() + std::uniform_real_distribution<double>(0, 1)(rng) * y0[2].width(), 0.0};
+    for (std::size_t i = 1; i < s.t.size() && s.t[i] <= of_set.t_reached; ++i) {
+      y = step_to_sample(problem, s, i, y, p);
+      ++checked;
+      escaped += of_set.tube[i].contains(y[2]) ? 0 : 1;
+    }
+  }
+  std::printf("[coverage] %d states of %d parameters of the set checked, %d outside\n", checked,
+              sampled, escaped);
+  EXPECT_EQ(sampled, 40);
+  EXPECT_GT(checked, 40 * 300);
   EXPECT_EQ(escaped, 0);
 }
 

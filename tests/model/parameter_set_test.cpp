@@ -1,5 +1,7 @@
 #include "model/parameter_set.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "model/furuta_pendulum.h"
@@ -56,6 +58,42 @@ TEST(ParameterSet, BadFilesNameFileLineAndColumn) {
   const std::string e = error_of(reversed);
   EXPECT_NE(e.find("lo <= hi for \"mug\""), std::string::npos) << e;
   EXPECT_EQ(e.substr(0, 9), "p.json:3:") << e;
+}
+
+TEST(ParameterSet, ConstraintsRoundTripExactlyAndBadRowsNameTheirLine) {
+  FurutaPendulum m;
+  ParameterSet p = parse_parameter_set(kGood, "p.json", m);
+  LinearConstraint c;
+  for (int j = 0; j < 7; ++j) c.a.emplace_back(0.1 * j - 0.3, 0.1 * j - 0.2);
+  c.b = Interval(-1.0 / 3.0, 1e-17);
+  p.constraints = {c, c};
+  p.constraints[1].b = Interval(2.0 / 3.0);
+  const std::string text = to_json(p);
+  const ParameterSet again = parse_parameter_set(text, "again.json", m);
+  ASSERT_EQ(again.constraints.size(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    for (int j = 0; j < 7; ++j) EXPECT_EQ(again.constraints[r].a[j], p.constraints[r].a[j]);
+    EXPECT_EQ(again.constraints[r].b, p.constraints[r].b);  // the doubles themselves
+  }
+  // One row per line, each error naming the row's line.
+  const std::size_t second = text.find("],\n", text.find("\"rows\"")) + 3;
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + second, '\n'));
+  std::string short_row = text;
+  short_row.replace(short_row.find(',', second), 1, "],[");
+  std::string e = error_of(short_row);
+  EXPECT_NE(e.find("\"constraints\" row 2: expected 16 numbers"), std::string::npos) << e;
+  EXPECT_EQ(e.substr(0, 7 + std::to_string(line).size() + 1),
+            "p.json:" + std::to_string(line) + ":")
+      << e;
+  std::string reversed = text;
+  const std::size_t last = reversed.find("0.6666666666666666", second);  // row 2: b_lo
+  reversed.replace(last, 18, "0.7");
+  e = error_of(reversed);
+  EXPECT_NE(e.find("\"constraints\" row 2: expected lo <= hi in pair 8"), std::string::npos) << e;
+  EXPECT_NE(
+      error_of(std::string(kGood).insert(std::string(kGood).size() - 1, ", \"constraints\": [1]"))
+          .find("expected \"constraints\": {\"rows\""),
+      std::string::npos);
 }
 
 TEST(ParameterSet, LoadNamesMissingFiles) {
