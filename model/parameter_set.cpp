@@ -144,20 +144,22 @@ ParameterSet parse_parameter_set(std::string_view text, const std::string& sourc
     std::size_t index = 0;
     for (const auto& row : cj["rows"]) {
       ++index;
-      const auto [rl, rc] = locate_row(text, index);
-      const std::string which = "\"constraints\" row " + std::to_string(index) + ": ";
+      // Located only on error: the scan is linear in the text, and there can be thousands of rows.
+      const auto bad = [&](const std::string& what) {
+        const auto [rl, rc] = locate_row(text, index);
+        fail(source, rl, rc, "\"constraints\" row " + std::to_string(index) + ": " + what);
+      };
       if (!row.is_array() || row.size() != 2 * k + 2)
-        fail(source, rl, rc, which + "expected " + std::to_string(2 * k + 2) + " numbers");
+        bad("expected " + std::to_string(2 * k + 2) + " numbers");
       std::vector<double> v;
       for (const auto& x : row) {
-        if (!x.is_number()) fail(source, rl, rc, which + "expected numbers");
+        if (!x.is_number()) bad("expected numbers");
         v.push_back(x.get<double>());
-        if (!std::isfinite(v.back())) fail(source, rl, rc, which + "expected finite numbers");
+        if (!std::isfinite(v.back())) bad("expected finite numbers");
       }
       LinearConstraint lc;
       for (std::size_t i = 0; i <= k; ++i) {
-        if (v[2 * i] > v[2 * i + 1])
-          fail(source, rl, rc, which + "expected lo <= hi in pair " + std::to_string(i + 1));
+        if (v[2 * i] > v[2 * i + 1]) bad("expected lo <= hi in pair " + std::to_string(i + 1));
         const Interval x(v[2 * i], v[2 * i + 1]);
         if (i < k) {
           lc.a.push_back(x);
