@@ -428,9 +428,11 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         "most "
      << horizon_mode.horizon_pieces
      << "); where the recorded input refutes the filters' speed bounds, from the boxes of a "
-        "guaranteed observer run from rest at the first sample. A sound tube of a model that made "
-        "the data covers 100 %; the tubes "
-        "of a box stop where they cannot be validated, and the samples after that are not "
+        "guaranteed observer run from rest at the first sample. The IA pieces are pieces of the "
+        "identified set, not of its box: each cut's halves are contracted to their part of it "
+        "by the rows of the equations of motion that can cut the box (sivia.json's "
+        "constraints). A sound tube of a model that made the data covers 100 %; the tubes of a "
+        "box stop where they cannot be validated, and the samples after that are not "
         "counted.\n\n"
      << reports::markdown_table(
             {"recording", "parameters", "paper", "one tube", "tube span", "horizon 0.16 s"}, rows);

@@ -6,6 +6,19 @@ done
 grep -q '"status"' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json status"; }
 # The integrated rows and the disturbance torques the box was identified under are stated.
 grep -q '"integral_rows"' "$tmp/id/sivia.json" && grep -q '"disturbance_torque"' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json integral_rows / disturbance_torque"; }
+# The identified set within the box: its rows last, one per line; coverage cuts pieces of it, or of
+# the box with --constraints off; a malformed row is bad input naming its line.
+grep -q '^  "constraints": {$' "$tmp/id/sivia.json" && grep -q '^      \[[-0-9]' "$tmp/id/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json constraints"; }
+for c in on off; do
+  expect 0 "coverage of the identified set, constraints $c" -- "$vnmpc" -q coverage --params "$tmp/id/sivia.json" "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 2 --constraints "$c" --json
+done
+row=$(grep -n '^      \[[-0-9]' "$tmp/id/sivia.json" | sed -n 2p | cut -d: -f1)
+sed "${row}s/^      \[/      [\"x\", /" "$tmp/id/sivia.json" >"$tmp/bad_rows.json"
+expect 2 "coverage with a malformed constraints row" -- "$vnmpc" coverage --params "$tmp/bad_rows.json" "$data/scenario_b.csv" --max-pieces 1
+expect_one_line "coverage with a malformed constraints row"
+grep -q "bad_rows.json:$row:7: \"constraints\" row 2: expected" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: malformed row message: $(cat "$tmp/err")"; }
+expect 2 "coverage bad --constraints" -- "$vnmpc" coverage --params "$tmp/id/sivia.json" "$data/scenario_b.csv" --constraints maybe
+expect_one_line "coverage bad --constraints"
 expect 2 "identify bad integral windows" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id7" --integral-windows 0.2,0
 expect_one_line "identify bad integral windows"
 [ ! -e "$tmp/id7" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for bad integral windows"; }
