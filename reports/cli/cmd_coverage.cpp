@@ -48,7 +48,14 @@ int run_coverage(const CoverageCliOptions& o) {
   // contracted to it.
   const IdmData set_rows = constraint_data(params.constraints, params.names);
   const PolytopeHull set(set_rows, {0.0, 0.0});
-  if (o.constraints && !params.constraints.empty()) copt.parameter_set = &set;
+  if (o.constraints && !params.constraints.empty()) {
+    copt.parameter_set = &set;
+    const ParamBox hull = set.hull(params.values);
+    if (hull.empty() || hull[0].is_empty())
+      throw UsageError(o.params +
+                       ": its constraints refute every parameter of its box (or give "
+                       "--constraints off)");
+  }
   if (const std::string why = copt.validate(); !why.empty()) throw UsageError(why);
   std::vector<Interval> y0;
   if (!o.y0.empty()) {
@@ -76,12 +83,7 @@ int run_coverage(const CoverageCliOptions& o) {
                                   : pendulum_oe_problem_from_start({&recs[r]}, y0, error, vary);
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
-    std::vector<CoverageResult> res;
-    try {
-      res = coverage(problem, params.values, copt);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(o.params + ": " + e.what() + " (or give --constraints off)");
-    }
+    const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
     for (const auto& c : res) {
       if (copt.observer && !c.observer_stop.empty())
         status("coverage: " + recs[r].source + ": the observer stopped (" + c.observer_stop +

@@ -17,6 +17,10 @@ sed "${row}s/^      \[/      [\"x\", /" "$tmp/id/sivia.json" >"$tmp/bad_rows.jso
 expect 2 "coverage with a malformed constraints row" -- "$vnmpc" coverage --params "$tmp/bad_rows.json" "$data/scenario_b.csv" --max-pieces 1
 expect_one_line "coverage with a malformed constraints row"
 grep -q "bad_rows.json:$row:7: \"constraints\" row 2: expected" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: malformed row message: $(cat "$tmp/err")"; }
+# A row no parameter of the box satisfies (mu1 = 1 kg m^2): bad input, not a vacuous tube.
+sed "${row}s/^      \[.*\]/      [1.0,1.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,-1.0,-1.0]/" "$tmp/id/sivia.json" >"$tmp/refuting_row.json"
+expect 2 "coverage with a box its constraints refute" -- "$vnmpc" coverage --params "$tmp/refuting_row.json" "$data/scenario_b.csv" --max-pieces 1
+grep -q "refuting_row.json: its constraints refute every parameter of its box" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: refuted box message: $(cat "$tmp/err")"; }
 expect 2 "coverage bad --constraints" -- "$vnmpc" coverage --params "$tmp/id/sivia.json" "$data/scenario_b.csv" --constraints maybe
 expect_one_line "coverage bad --constraints"
 expect 2 "identify bad integral windows" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id7" --integral-windows 0.2,0
