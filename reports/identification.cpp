@@ -415,26 +415,16 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
 }
 
 std::string sivia_text(const IdentificationResult& r, const nlohmann::json& sj) {
+  if (!sj.contains("constraints")) return sj.dump(2) + "\n";
   // The constraints last (they run to thousands of lines), their rows one per line.
   nlohmann::json head = sj;
-  const bool rows = head.contains("constraints");
-  nlohmann::json constraints = rows ? head["constraints"] : nlohmann::json();
   head.erase("constraints");
   std::string text = head.dump(2);
-  if (rows) {
-    constraints.erase("rows");
-    std::string block = constraints.dump(2);  // {"count": ..., "note": ...}
-    block.pop_back();                         // its closing brace
-    while (!block.empty() && (block.back() == '\n' || block.back() == ' ')) block.pop_back();
-    // Indent the block one level and add the rows.
-    std::string indented;
-    for (const char c : block) indented += c == '\n' ? std::string("\n  ") : std::string(1, c);
-    text.pop_back();  // the document's closing brace
-    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-    text += ",\n  \"constraints\": " + indented +
-            ",\n    \"rows\": " + constraint_rows_json(r.constraints, 4) + "\n  }\n}";
-  }
-  return text + "\n";
+  text.resize(text.size() - 2);  // the document's closing "\n}"
+  text += ",\n  \"constraints\": {";
+  for (const auto& [key, value] : sj["constraints"].items())
+    text += "\n    \"" + key + "\": " + value.dump() + ",";
+  return text + "\n    \"rows\": " + constraint_rows_json(r.constraints, 4) + "\n  }\n}\n";
 }
 
 std::string inconsistency(const IdentificationResult& r) {
