@@ -95,6 +95,9 @@ struct FurutaPendulumDynamics {
   /// bottom, with or without the terminal cost); see docs/nmpc.md.
   static std::vector<double> swing_up_state_weights() { return {0.1, 0.01, 1000.0, 0.1}; }
 
+  /// The energy, divided by mug (model/storage_function.h: FurutaEnergy).
+  static const StorageFunction& storage();
+
   /// The inverse dynamic model (SPEC §2): e = M [ddy1; ddy3] - R, zero on every true trajectory;
   /// linear in p. `y` = (y1, y2, y3, y4), `dd` = (ddy1, ddy3).
   template <class T>
@@ -123,6 +126,8 @@ struct FurutaPendulumDisturbedDynamics {
     r[1] = r[1] + u[1];
     FurutaPendulumDynamics::solve(y, m, r, dy);
   }
+  /// The energy with w2's power on the pendulum joint.
+  static const StorageFunction& storage();
 };
 
 using FurutaPendulumDisturbed = ModelOf<FurutaPendulumDisturbedDynamics>;

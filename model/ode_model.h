@@ -24,6 +24,8 @@
 
 namespace vnmpc {
 
+class StorageFunction;  // model/storage_function.h
+
 struct Variable {
   std::string name;
   std::string unit;
@@ -49,6 +51,10 @@ class OdeModel {
   /// The expression graph of f, recorded once.
   virtual const ExprGraph& graph() const = 0;
 
+  /// A storage function of the model (model/storage_function.h: an energy whose level sets bound
+  /// the states for all time), or null. ModelOf<D> has one when D declares `storage()`.
+  virtual const StorageFunction* storage() const { return nullptr; }
+
   /// Index of the parameter called `name`, or -1.
   int param_index(const std::string& name) const;
 };
@@ -73,6 +79,12 @@ class ModelOf final : public OdeModel {
     Dynamics::rhs(y, u, p, dy);
   }
   const ExprGraph& graph() const override { return graph_; }
+  const StorageFunction* storage() const override {
+    if constexpr (requires { Dynamics::storage(); })
+      return &Dynamics::storage();
+    else
+      return nullptr;
+  }
 
  private:
   ExprGraph trace() const {
