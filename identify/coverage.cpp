@@ -1,6 +1,7 @@
 #include "identify/coverage.h"
 
 #include "model/observer.h"
+#include "model/storage_function.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -366,8 +367,35 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       r.pieces = static_cast<int>(pieces.size());
       for (const Piece& piece : pieces)
         r.piece_params.emplace_back(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
-      r.t_reached = s.t[static_cast<std::size_t>(join(pieces, first, n - 1))];
+      const int reached = join(pieces, first, n - 1);
+      r.t_reached = r.bounded_to = s.t[static_cast<std::size_t>(reached)];
       r.samples = n - 1;
+      // Past the joint tube, the storage function's level set (Options::storage_bound), from
+      // the largest value it takes on the whole box at the start.
+      const StorageFunction* f = problem.model->storage();
+      if (o.storage_bound && reached + 1 < n && f != nullptr && f->applies(params.data())) {
+        const auto from = static_cast<std::ptrdiff_t>(first);
+        const std::vector<double> t(s.t.begin() + from, s.t.end());
+        const std::vector<std::vector<Interval>> u(s.inputs.begin() + from,
+                                                   s.inputs.begin() + static_cast<long>(n));
+        const std::vector<double> level =
+            storage_bounds(*f, params.data(), f->value(y0.data(), params.data()).hi(), t, u);
+        for (int i = reached + 1; i < n; ++i) {
+          const double l = level[static_cast<std::size_t>(i - first)];
+          if (!std::isfinite(l)) break;
+          const Interval b =
+              f->level_box(l, params.data(), y0.data())[static_cast<std::size_t>(state)];
+          if (!b.is_bounded()) break;
+          r.tube[static_cast<std::size_t>(i)] = b;
+          const bool met = !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
+          ++r.n_t;
+          ++r.bounded_t;
+          r.n_q += met ? 1 : 0;
+          r.bounded_q += met ? 1 : 0;
+          r.bounded_to = s.t[static_cast<std::size_t>(i)];
+          r.bounded_width = std::max(r.bounded_width, b.width());
+        }
+      }
     }
     r.coverage_percent =
         r.n_t > 0 ? 100.0 * static_cast<double>(r.n_q) / static_cast<double>(r.n_t) : 0.0;

@@ -61,6 +61,12 @@ struct CoverageOptions {
   /// hull box. The set is thin along directions no axis-aligned box follows (mu4 against mug), so
   /// the pieces come out several times narrower than the cut alone makes them.
   const PolytopeHull* parameter_set = nullptr;
+  /// Paper mode: past the sample where the pieces' joint tube stops, bound the counted component
+  /// by the model's storage function (model/storage_function.h: for the Furuta pendulum its
+  /// energy, whose level set holds the pendulum's angle for all time), as long as the level set
+  /// bounds it. No integration: as wide as the level set (released at rest, the release angle
+  /// either side of hanging). Ignored for models without one (the QUBE's voltage model).
+  bool storage_bound = true;
   ValidatedIntegratorOptions integrator = default_integrator();
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
   /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of
@@ -77,7 +83,12 @@ struct CoverageResult {
   double coverage_percent = 0.0;
   /// How far the tube got (paper mode; the series' end in horizon mode), and its start.
   double t_start = 0.0, t_reached = 0.0, t_end = 0.0;
-  int pieces = 0;           ///< pieces (paper mode; horizon mode: the most of any restart)
+  int pieces = 0;  ///< pieces (paper mode; horizon mode: the most of any restart)
+  /// Paper mode, Options::storage_bound: the samples past t_reached that the storage function's
+  /// level set bounded (in n_t), those of them it covered (in n_q), the last one's time (t_reached
+  /// where none), and the widest of those boxes of the counted component.
+  long bounded_t = 0, bounded_q = 0;
+  double bounded_to = 0.0, bounded_width = 0.0;
   int restarts = 0;         ///< horizon tubes (horizon mode)
   int failed_restarts = 0;  ///< horizon tubes cut short (their samples past the cut not counted)
   /// Paper mode: each piece's parameter box. Together they hold every parameter of the box, or

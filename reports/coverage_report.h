@@ -14,8 +14,18 @@ struct CoverageRow {
   double coverage_percent = 0.0;
   double t_start = 0.0, t_reached = 0.0, t_end = 0.0, horizon = 0.0, seconds = 0.0;
   int pieces = 0;
+  /// Paper mode: the samples past the tube that the storage function's level set bounded (in
+  /// n_t), those it covered (in n_q), how far, and its widest y3 box (CoverageResult::bounded_*).
+  long bounded_t = 0, bounded_q = 0;
+  double bounded_to = 0.0, bounded_width = 0.0;
   std::vector<CoverageResult> series;
+  /// Adds a series' counts (the first sets the start and t_reached, the last the end).
+  void add(const CoverageResult& c);
 };
+
+/// What the tube and the level set past it cover: "100 % of 106 in the tube; 1894 more to 4 s
+/// in the energy's level set (y3 width <= 3.49 rad), 100 %"; "- (no sample reached)" for none.
+std::string coverage_text(const CoverageRow& row);
 
 /// A Markdown table of rows.
 std::string coverage_table(const std::vector<CoverageRow>& rows, bool horizon);

@@ -92,19 +92,8 @@ int run_coverage(const CoverageCliOptions& o) {
     // One row per recording: its series joined.
     reports::CoverageRow row;
     row.source = recs[r].source;
-    for (const auto& c : res) {
-      row.n_t += c.n_t;
-      row.n_q += c.n_q;
-      row.samples += c.samples;
-      row.pieces = std::max(row.pieces, c.pieces);
-      row.seconds += c.seconds;
-      row.series.push_back(c);
-    }
-    row.t_reached = res.empty() ? 0.0 : res.front().t_reached;
-    row.t_start = res.empty() ? 0.0 : res.front().t_start;
-    row.t_end = res.empty() ? 0.0 : res.back().t_end;
+    for (const auto& c : res) row.add(c);
     row.horizon = o.horizon;
-    row.coverage_percent = row.n_t > 0 ? 100.0 * static_cast<double>(row.n_q) / row.n_t : 0.0;
     out["recordings"].push_back({{"file", row.source},
                                  {"n_t", row.n_t},
                                  {"n_q", row.n_q},
@@ -116,6 +105,11 @@ int run_coverage(const CoverageCliOptions& o) {
                                  {"pieces", row.pieces},
                                  {"horizon", o.horizon},
                                  {"seconds", row.seconds}});
+    if (o.horizon <= 0.0)
+      out["recordings"].back()["energy_bound"] = {{"n_t", row.bounded_t},
+                                                  {"n_q", row.bounded_q},
+                                                  {"t_to", row.bounded_to},
+                                                  {"y3_width", row.bounded_width}};
     if (copt.observer && !res.empty()) {
       out["recordings"].back()["observed_to"] = res.front().observed_to;
       out["recordings"].back()["observer_stop"] = res.front().observer_stop;
@@ -202,6 +196,13 @@ Subcommand add_coverage(CLI::App& root) {
          "Cut the box into pieces of the identified set: each half of a cut is contracted by "
          "the parameter file's constraints (identify writes them) and dropped where they refute "
          "it; off: pieces of the whole box")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->default_str("on");
+  app->add_option_function<std::string>(
+         "--energy-bound", [o](const std::string& v) { o->coverage.storage_bound = v == "on"; },
+         "One tube: past where the tube stops, bound y3 by the level set of the model's energy "
+         "(no integration; as wide as the swing the energy allows; counted in N_t and N_q, and "
+         "reported apart); off: no sample past the tube is counted")
       ->check(CLI::IsMember({"on", "off"}))
       ->default_str("on");
   app->add_flag("--varying-model-error", o->varying_model_error,

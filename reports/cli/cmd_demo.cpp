@@ -327,7 +327,8 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   const double paper_ia[] = {46, 61, 38, 25}, paper_lsmi[] = {41, 34, 20, 21};
   std::vector<std::vector<std::string>> rows;
   std::ostringstream csv;
-  csv << "recording,parameters,mode,n_t,samples,n_q,coverage_percent,tube_span_s,pieces\n";
+  csv << "recording,parameters,mode,n_t,samples,n_q,coverage_percent,tube_span_s,pieces,"
+         "energy_n_t,energy_n_q,energy_to_s\n";
   for (std::size_t k = 0; k < d.validation.size(); ++k) {
     const Recording& rec = d.validation[k];
     const DerivativeEstimate est = estimate_derivatives(rec);
@@ -341,17 +342,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         reports::CoverageRow row;
         row.source = rec.source;
         row.horizon = horizon;
-        for (const auto& c : res) {
-          row.n_t += c.n_t;
-          row.n_q += c.n_q;
-          row.samples += c.samples;
-          row.pieces = std::max(row.pieces, c.pieces);
-          row.series.push_back(c);
-        }
-        row.t_start = res.front().t_start;
-        row.t_reached = res.front().t_reached;
-        row.t_end = res.back().t_end;
-        row.coverage_percent = row.n_t ? 100.0 * row.n_q / row.n_t : 0.0;
+        for (const auto& c : res) row.add(c);
         return row;
       };
       reports::CoverageRow paper_row;
@@ -389,7 +380,8 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         return row.n_t ? reports::fmt(row.coverage_percent, 4) + " % of " + std::to_string(row.n_t)
                        : std::string("- (no sample reached)");
       };
-      rows.push_back({d.validation_names[k], set.name, paper_pct, d.qube ? "-" : pct(paper_row),
+      rows.push_back({d.validation_names[k], set.name, paper_pct,
+                      d.qube ? "-" : reports::coverage_text(paper_row),
                       d.qube ? "-"
                              : reports::fmt(paper_row.t_reached - paper_row.t_start, 3) + " of " +
                                    reports::fmt(paper_row.t_end - paper_row.t_start, 3) + " s",
@@ -401,7 +393,9 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         csv << d.validation_names[k] << ',' << set.name << ','
             << (row->horizon > 0 ? "horizon" : "one-tube") << ',' << row->n_t << ',' << row->samples
             << ',' << row->n_q << ',' << reports::fmt(row->coverage_percent, 6) << ','
-            << reports::fmt(row->t_reached - row->t_start, 6) << ',' << row->pieces << '\n';
+            << reports::fmt(row->t_reached - row->t_start, 6) << ',' << row->pieces << ','
+            << row->bounded_t << ',' << row->bounded_q << ','
+            << reports::fmt(row->bounded_t > 0 ? row->bounded_to - row->t_start : 0.0, 6) << '\n';
       }
       one.push_back(d.qube ? h_row : paper_row);
     }
@@ -432,8 +426,11 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         "identified set, not of its box: each cut's halves are contracted to their part of it "
         "by the rows of the equations of motion that can cut the box (sivia.json's "
         "constraints). A sound tube of a model that made the data covers 100 %; the tubes of a "
-        "box stop where they cannot be validated, and the samples after that are not "
-        "counted.\n\n"
+        "box stop where they cannot be validated (the tube span). Past that, the one tube "
+        "continues as the level set of the model's energy (no integration: the energy the "
+        "start and the input can give bounds y3 for all time), counted apart: it is as wide as "
+        "the swing, so it shows the model cannot leave it, not that it tracks the readings. "
+        "Horizon samples past a restart's cut are not counted.\n\n"
      << reports::markdown_table(
             {"recording", "parameters", "paper", "one tube", "tube span", "horizon 0.16 s"}, rows);
   for (std::size_t k = 0; k < d.validation.size(); ++k)

@@ -429,5 +429,55 @@ TEST(Coverage, PiecesOfTheIdentifiedSetReachFurtherThanPiecesOfItsBoxAndHoldItsT
   EXPECT_EQ(escaped, 0);
 }
 
+// Past where the paper's box's one tube stops, the energy's level set carries it over the driven
+// scenario (c) (0.05 N*m from -90 deg): the samples it bounds are counted apart, every sampled
+// trajectory of the box lies in the joint enclosure up to where the level set stops bounding
+// y3, and with the bound off no sample past the tube is counted.
+TEST(Coverage, PastTheTubeTheEnergysLevelSetHoldsEverySampledTrajectory) {
+  const SyntheticRecording r = ideal_recording("c");
+  const OeProblem problem = from_rest(r);
+  const std::vector<Interval> box = paper_parameters().values;
+  CoverageOptions o;
+  o.max_pieces = 1;
+  const CoverageResult c = coverage(problem, box, o).front();
+  o.storage_bound = false;
+  const CoverageResult tube_only = coverage(problem, box, o).front();
+  std::printf(
+      "[coverage] paper's box, (c) from rest, one piece: tube to %.3f s (%ld samples), the "
+      "energy's level set %ld more to %.3f s (%ld covered, y3 width <= %.2f rad)\n",
+      c.t_reached, tube_only.n_t, c.bounded_t, c.bounded_to, c.bounded_q, c.bounded_width);
+  EXPECT_DOUBLE_EQ(c.t_reached, tube_only.t_reached);
+  EXPECT_EQ(tube_only.bounded_t, 0);
+  EXPECT_EQ(c.n_t, tube_only.n_t + c.bounded_t);
+  EXPECT_EQ(c.bounded_q, c.bounded_t);  // sound, and it holds the truth
+  EXPECT_GT(c.bounded_to, 3.5);         // measured: 3.97 of 4 s
+  EXPECT_LT(c.t_reached, 0.5);
+
+  const OeSeries& s = problem.series.front();
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int checked = 0, escaped = 0;
+#ifdef VNMPC_SANITIZE
+  const int points = 6;
+#else
+  const int points = 24;
+#endif
+  for (int k = 0; k < points; ++k) {
+    const std::vector<double> p = sample_point(box, k * 37 % 128, rng);
+    const auto& y0 = s.states.front();
+    std::vector<double> y{y0[0].lo() + u01(rng) * y0[0].width(), 0.0,
+                          y0[2].lo() + u01(rng) * y0[2].width(), 0.0};
+    for (std::size_t i = 1; i < s.t.size() && s.t[i] <= c.bounded_to; ++i) {
+      y = step_to_sample(problem, s, i, y, p);
+      ++checked;
+      escaped += c.tube[i].contains(y[2]) ? 0 : 1;
+    }
+  }
+  std::printf("[coverage] %d sampled states checked against the tube and level set, %d outside\n",
+              checked, escaped);
+  EXPECT_GT(checked, 5 * 1500);
+  EXPECT_EQ(escaped, 0);
+}
+
 }  // namespace
 }  // namespace vnmpc
