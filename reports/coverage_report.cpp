@@ -91,7 +91,7 @@ std::vector<unsigned char> coverage_figure(const CoverageRow& first, const Cover
           return static_cast<unsigned char>((v + 510) / 3);
         };
         Band level{
-            label + " past it: energy bound", {}, {}, {}, {light(c.r), light(c.g), light(c.b)}};
+            label + ": energy bound past it", {}, {}, {}, {light(c.r), light(c.g), light(c.b)}};
         for (std::size_t i = 0; i < s.t.size(); ++i) {
           if (s.t[i] < s.t_reached || s.tube[i].is_empty() || !s.tube[i].is_bounded()) continue;
           level.x.push_back(s.t[i]);
