@@ -144,7 +144,15 @@ std::vector<unsigned char> coverage_figure(const CoverageRow& first, const Cover
     if (seen_m) s.label.clear();
     seen_m = true;
   }
-  const double pad = 0.2 * std::max(hi - lo, 1e-3);
+  double pad = 0.2 * std::max(hi - lo, 1e-3);
+  // The energy's level sets in full: their width is the point of drawing them.
+  for (const Band& b : levels) {
+    for (std::size_t i = 0; i < b.x.size(); ++i) {
+      lo = std::min(lo, b.lo[i]);
+      hi = std::max(hi, b.hi[i]);
+    }
+    pad = 0.05 * std::max(hi - lo, 1e-3);
+  }
   f.y_min = lo - pad;
   f.y_max = hi + pad;
   return render_png(f);

@@ -128,7 +128,7 @@ int run_coverage(const CoverageCliOptions& o) {
     for (const auto& row : rows) {
       const std::string stem = std::filesystem::path(row.source).stem().string();
       const auto png = reports::coverage_figure(
-          row, {}, stem + ": measured y3 and the tube of '" + o.params + "'");
+          row, {}, stem + ": measured y3 and the tube of '" + o.params + "'", "tube");
       files.add(std::filesystem::path(o.png) / ("coverage_" + stem + ".png"),
                 std::string(png.begin(), png.end()));
     }
