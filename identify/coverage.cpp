@@ -388,9 +388,7 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           if (!b.is_bounded()) break;
           r.tube[static_cast<std::size_t>(i)] = b;
           const bool met = !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
-          ++r.n_t;
           ++r.bounded_t;
-          r.n_q += met ? 1 : 0;
           r.bounded_q += met ? 1 : 0;
           r.bounded_to = s.t[static_cast<std::size_t>(i)];
           r.bounded_width = std::max(r.bounded_width, b.width());

@@ -64,8 +64,10 @@ struct CoverageOptions {
   /// Paper mode: past the sample where the pieces' joint tube stops, bound the counted component
   /// by the model's storage function (model/storage_function.h: for the Furuta pendulum its
   /// energy, whose level set holds the pendulum's angle for all time), as long as the level set
-  /// bounds it. No integration: as wide as the level set (released at rest, the release angle
-  /// either side of hanging). Ignored for models without one (the QUBE's voltage model).
+  /// bounds it, counted apart from N_t and N_q (CoverageResult::bounded_*). No integration: as
+  /// wide as the level set (released at rest, the release angle either side of hanging), so it
+  /// shows the model cannot leave it, not that it tracks the readings. Ignored for models without
+  /// one (the QUBE's voltage model).
   bool storage_bound = true;
   ValidatedIntegratorOptions integrator = default_integrator();
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
@@ -85,8 +87,9 @@ struct CoverageResult {
   double t_start = 0.0, t_reached = 0.0, t_end = 0.0;
   int pieces = 0;  ///< pieces (paper mode; horizon mode: the most of any restart)
   /// Paper mode, Options::storage_bound: the samples past t_reached that the storage function's
-  /// level set bounded (in n_t), those of them it covered (in n_q), the last one's time (t_reached
-  /// where none), and the widest of those boxes of the counted component.
+  /// level set bounded, those of them it covered (neither in n_t and n_q, which stay the tube's),
+  /// the last one's time (t_reached where none), and the widest of those boxes of the counted
+  /// component.
   long bounded_t = 0, bounded_q = 0;
   double bounded_to = 0.0, bounded_width = 0.0;
   int restarts = 0;         ///< horizon tubes (horizon mode)
@@ -105,8 +108,8 @@ struct CoverageResult {
   double horizon = 0.0;
   double seconds = 0.0;
   /// Per sample: time, reading interval of the counted component, and the tube's enclosure of
-  /// it (empty where the tube did not reach; the hull of the overlapping restarts' boxes), for
-  /// plots.
+  /// it (empty where the tube did not reach; the hull of the overlapping restarts' boxes; past
+  /// t_reached, the level set's box where Options::storage_bound gave one), for plots.
   std::vector<double> t;
   std::vector<Interval> reading, tube;
 };

@@ -28,12 +28,12 @@ void CoverageRow::add(const CoverageResult& c) {
 }
 
 std::string coverage_text(const CoverageRow& row) {
-  const long tube_t = row.n_t - row.bounded_t, tube_q = row.n_q - row.bounded_q;
   auto pct = [](long q, long t) {
     return fmt(100.0 * static_cast<double>(q) / static_cast<double>(t), 4) + " %";
   };
-  if (row.n_t == 0) return "- (no sample reached)";
-  std::string text = tube_t > 0 ? pct(tube_q, tube_t) + " of " + std::to_string(tube_t) : "none";
+  if (row.n_t == 0 && row.bounded_t == 0) return "- (no sample reached)";
+  std::string text =
+      row.n_t > 0 ? pct(row.n_q, row.n_t) + " of " + std::to_string(row.n_t) : "none";
   if (row.bounded_t > 0)
     text += " in the tube; " + std::to_string(row.bounded_t) + " more to " +
             fmt(row.bounded_to - row.t_start, 3) +

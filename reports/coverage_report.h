@@ -14,8 +14,9 @@ struct CoverageRow {
   double coverage_percent = 0.0;
   double t_start = 0.0, t_reached = 0.0, t_end = 0.0, horizon = 0.0, seconds = 0.0;
   int pieces = 0;
-  /// Paper mode: the samples past the tube that the storage function's level set bounded (in
-  /// n_t), those it covered (in n_q), how far, and its widest y3 box (CoverageResult::bounded_*).
+  /// Paper mode: the samples past the tube that the storage function's level set bounded, those
+  /// it covered (apart from n_t and n_q), how far, and its widest y3 box
+  /// (CoverageResult::bounded_*).
   long bounded_t = 0, bounded_q = 0;
   double bounded_to = 0.0, bounded_width = 0.0;
   std::vector<CoverageResult> series;

@@ -201,8 +201,8 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option_function<std::string>(
          "--energy-bound", [o](const std::string& v) { o->coverage.storage_bound = v == "on"; },
          "One tube: past where the tube stops, bound y3 by the level set of the model's energy "
-         "(no integration; as wide as the swing the energy allows; counted in N_t and N_q, and "
-         "reported apart); off: no sample past the tube is counted")
+         "(no integration; as wide as the swing the energy allows; reported apart from N_t and "
+         "N_q, which stay the tube's); off: nothing past the tube")
       ->check(CLI::IsMember({"on", "off"}))
       ->default_str("on");
   app->add_flag("--varying-model-error", o->varying_model_error,

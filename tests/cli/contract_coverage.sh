@@ -3,9 +3,9 @@ data="$src/data"
 # The paper's box released at rest in scenario (b): one piece, sound, so 100 % of what it reaches.
 expect 0 "coverage json" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 1 --json
 grep -q '"coverage_percent": 100' "$tmp/out" && grep -q '"t_reached"' "$tmp/out" && grep -q '"pieces": 1' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --json fields"; sed 's/^/    /' "$tmp/out" | head -20; }
-grep -q '"energy_bound"' "$tmp/out" && grep -q '"n_t": 2000' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --json: the energy's level set past the tube"; sed 's/^/    /' "$tmp/out" | head -30; }
+grep -q '"energy_bound"' "$tmp/out" && grep -q '"t_to": 4' "$tmp/out" && ! grep -q '"n_t": 2000' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --json: the energy's level set past the tube"; sed 's/^/    /' "$tmp/out" | head -30; }
 expect 0 "coverage energy bound off" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 1 --energy-bound off --json
-! grep -q '"n_t": 2000' "$tmp/out" && grep -q '"n_t": 0' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --energy-bound off counts the tube alone"; sed 's/^/    /' "$tmp/out" | head -30; }
+! grep -q '"t_to": 4' "$tmp/out" && grep -q '"n_t": 0,' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --energy-bound off: no level set"; sed 's/^/    /' "$tmp/out" | head -30; }
 expect 2 "coverage bad energy bound" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --energy-bound maybe
 expect_one_line "coverage bad energy bound"
 expect 0 "coverage png" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 1 --png "$tmp/cov"

@@ -432,7 +432,7 @@ TEST(Coverage, PiecesOfTheIdentifiedSetReachFurtherThanPiecesOfItsBoxAndHoldItsT
 // Past where the paper's box's one tube stops, the energy's level set carries it over the driven
 // scenario (c) (0.05 N*m from -90 deg): the samples it bounds are counted apart, every sampled
 // trajectory of the box lies in the joint enclosure up to where the level set stops bounding
-// y3, and with the bound off no sample past the tube is counted.
+// y3, and N_t and N_q stay the tube's.
 TEST(Coverage, PastTheTubeTheEnergysLevelSetHoldsEverySampledTrajectory) {
   const SyntheticRecording r = ideal_recording("c");
   const OeProblem problem = from_rest(r);
@@ -448,7 +448,8 @@ TEST(Coverage, PastTheTubeTheEnergysLevelSetHoldsEverySampledTrajectory) {
       c.t_reached, tube_only.n_t, c.bounded_t, c.bounded_to, c.bounded_q, c.bounded_width);
   EXPECT_DOUBLE_EQ(c.t_reached, tube_only.t_reached);
   EXPECT_EQ(tube_only.bounded_t, 0);
-  EXPECT_EQ(c.n_t, tube_only.n_t + c.bounded_t);
+  EXPECT_EQ(c.n_t, tube_only.n_t);  // N_t and N_q stay the tube's
+  EXPECT_EQ(c.n_q, tube_only.n_q);
   EXPECT_EQ(c.bounded_q, c.bounded_t);  // sound, and it holds the truth
   EXPECT_GT(c.bounded_to, 3.5);         // measured: 3.97 of 4 s
   EXPECT_LT(c.t_reached, 0.5);
