@@ -47,10 +47,15 @@ bool FurutaEnergy::applies(const Interval* p) const {
          least_eigenvalue(p) > 0.0;
 }
 
+std::vector<std::unique_ptr<StorageFunction>> StorageFunction::variants(
+    const Interval* /*p*/, const std::vector<std::vector<Interval>>& /*inputs*/) const {
+  return {};
+}
+
 Interval FurutaEnergy::value(const Interval* y, const Interval* p) const {
   const Interval c = cos(y[S::kPendulumAngle]);
   const Interval s = sin(y[S::kPendulumAngle]);
-  const Interval& y2 = y[S::kArmSpeed];
+  const Interval y2 = y[S::kArmSpeed] - Interval(v_);
   const Interval& y4 = y[S::kPendulumSpeed];
   const Interval twice_t = (p[P::kMu2] + p[P::kMu1] * sqr(s)) * sqr(y2) +
                            Interval(2.0) * p[P::kMu3] * c * y2 * y4 + p[P::kMu4] * sqr(y4);
@@ -61,11 +66,18 @@ Interval FurutaEnergy::value(const Interval* y, const Interval* p) const {
 }
 
 double FurutaEnergy::rate_bound(double s, const Interval* p, const Interval* u) const {
-  const double v = speed_bound(s, p, least_eigenvalue(p));
-  double power = power_bound(u[0].mag(), p[P::kFv1].lo(), v);
-  if (pendulum_input_ >= 0)
-    power = (Interval(power) + Interval(power_bound(u[pendulum_input_].mag(), p[P::kFv2].lo(), v)))
-                .hi();
+  const double speed = speed_bound(s, p, least_eigenvalue(p));
+  // The arm: (y2 - v)(u - fv1 y2) = -fv1 z^2 + (u - fv1 v) z with z = y2 - v, |z| <= speed.
+  const Interval excess = u[0] - p[P::kFv1] * Interval(v_);
+  double power = power_bound(excess.mag(), p[P::kFv1].lo(), speed);
+  if (v_ != 0.0 && p[P::kFv1].lo() > 0.0)  // the largest (u - fv1 v)^2 / (4 fv1) over the box
+    power = std::min(power, (sqr(excess) / (Interval(4.0) * p[P::kFv1])).hi());
+  // The pendulum: (w2 + v^2 mu1 sin(2 y3) / 2) y4 - fv2 y4^2, |sin(2 y3)| <= 1.
+  const Interval w2 = pendulum_input_ >= 0 ? u[pendulum_input_] : Interval(0.0);
+  const double pull =
+      (Interval(w2.mag()) + sqr(Interval(v_)) * Interval(p[P::kMu1].mag()) / Interval(2.0)).hi();
+  if (pull > 0.0)
+    power = (Interval(power) + Interval(power_bound(pull, p[P::kFv2].lo(), speed))).hi();
   return (Interval(power) / Interval(p[P::kMug].lo())).hi();
 }
 
@@ -74,7 +86,7 @@ std::vector<Interval> FurutaEnergy::level_box(double s, const Interval* p,
   std::vector<Interval> box(4, Interval::entire());
   const double v = speed_bound(s, p, least_eigenvalue(p));
   if (std::isfinite(v)) {
-    box[S::kArmSpeed] = Interval(-v, v);
+    box[S::kArmSpeed] = Interval(v_) + Interval(-v, v);
     box[S::kPendulumSpeed] = Interval(-v, v);
   }
   // 1 - cos y3 <= s < 2 keeps y3 off every odd multiple of pi, so it stays in the branch
@@ -90,6 +102,21 @@ std::vector<Interval> FurutaEnergy::level_box(double s, const Interval* p,
   const double a = (Interval(2.0) * atan(sqrt(level / room))).hi();
   box[S::kPendulumAngle] = centre + Interval(-a, a);
   return box;
+}
+
+std::vector<std::unique_ptr<StorageFunction>> FurutaEnergy::variants(
+    const Interval* p, const std::vector<std::vector<Interval>>& inputs) const {
+  std::vector<std::unique_ptr<StorageFunction>> out;
+  if (inputs.empty() || !(p[P::kFv1].lo() > 0.0)) return out;
+  double sum = 0.0;
+  for (const auto& u : inputs) sum += u[0].mid();
+  const double mean = sum / static_cast<double>(inputs.size());
+  if (mean == 0.0 || !std::isfinite(mean)) return out;
+  for (int k = 0; k < 5; ++k) {
+    const double fv1 = p[P::kFv1].lo() + 0.25 * k * (p[P::kFv1].hi() - p[P::kFv1].lo());
+    out.push_back(std::make_unique<FurutaEnergy>(pendulum_input_, mean / fv1));
+  }
+  return out;
 }
 
 std::vector<double> storage_bounds(const StorageFunction& f, const Interval* p, double s0,

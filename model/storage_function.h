@@ -12,6 +12,7 @@
 // equations of that energy), so released at rest it bounds the pendulum's angle by its release
 // angle for as long as the input does little work (docs/coverage.md, *Past the integrator*).
 
+#include <memory>
 #include <vector>
 
 #include "model/interval.h"
@@ -34,23 +35,42 @@ class StorageFunction {
   /// while S stays <= s (components the level set does not bound are entire).
   virtual std::vector<Interval> level_box(double s, const Interval* p,
                                           const Interval* start) const = 0;
+  /// Other storage functions of the same model that may bound trajectories under these inputs
+  /// (per sample period, one box per input) more tightly; each is valid on its own, so their
+  /// level boxes may be intersected. Default: none.
+  virtual std::vector<std::unique_ptr<StorageFunction>> variants(
+      const Interval* p, const std::vector<std::vector<Interval>>& inputs) const;
 };
 
 /// The energy of the Furuta pendulum (model/furuta_pendulum.h), divided by mug so that its level
 /// sets bound the pendulum's angle without the parameter: S = T / mug + 1 - cos y3.
 /// `pendulum_input`: the index of a disturbance torque input on the pendulum joint (w2 of
 /// FurutaPendulumDisturbed), or -1; input 0 is the torque on the arm.
+///
+/// With `frame_speed` v, the energy seen from a frame turning with the arm at speed v: T is
+/// 1/2 (dq - v e1)^T M (dq - v e1) = T - v p1 + v^2 M11 / 2, where p1 = (M dq)_1 is the arm's
+/// momentum. The arm angle does not appear in the Lagrangian, so dp1/dt = tau + w1 - fv1 y2, and
+/// dS/dt = [(y2 - v)(tau + w1 - fv1 y2) + (w2 + v^2 mu1 sin(2 y3) / 2) y4 - fv2 y4^2] / mug:
+/// under a steady torque near fv1 v, the arm's power nearly cancels (v = 0 is the energy). Its
+/// level sets bound y3 the same way (the kinetic term is >= 0).
 class FurutaEnergy final : public StorageFunction {
  public:
-  explicit FurutaEnergy(int pendulum_input) : pendulum_input_(pendulum_input) {}
+  explicit FurutaEnergy(int pendulum_input, double frame_speed = 0.0)
+      : pendulum_input_(pendulum_input), v_(frame_speed) {}
   bool applies(const Interval* p) const override;
   Interval value(const Interval* y, const Interval* p) const override;
   double rate_bound(double s, const Interval* p, const Interval* u) const override;
   std::vector<Interval> level_box(double s, const Interval* p,
                                   const Interval* start) const override;
+  /// Under a mean torque u on the arm (the periods' input centres), frames turning at u / fv1
+  /// for five values of fv1 across its interval (none when u or fv1's lower bound is 0).
+  std::vector<std::unique_ptr<StorageFunction>> variants(
+      const Interval* p, const std::vector<std::vector<Interval>>& inputs) const override;
+  double frame_speed() const { return v_; }
 
  private:
   int pendulum_input_;
+  double v_;
 };
 
 /// Per sample time t[i] (increasing), an upper bound of S(y(t[i])) along every trajectory with S

@@ -108,6 +108,13 @@ TEST(Energy, LevelSetsHoldEverySampledTrajectoryOverFourSeconds) {
     const double s0 = f.value(y0.data(), box.data()).hi();
     const std::vector<double> level = storage_bounds(f, box.data(), s0, t, inputs);
     ASSERT_TRUE(std::isfinite(level.back())) << c.name;
+    // The energies seen from frames turning with the arm (FurutaEnergy::variants), each on its
+    // own: every state must lie in each one's level sets too.
+    const auto variants = f.variants(box.data(), inputs);
+    std::vector<std::vector<double>> variant_level;
+    for (const auto& g : variants)
+      variant_level.push_back(
+          storage_bounds(*g, box.data(), g->value(y0.data(), box.data()).hi(), t, inputs));
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u01(0.0, 1.0);
     int checked = 0, outside = 0;
@@ -132,6 +139,14 @@ TEST(Energy, LevelSetsHoldEverySampledTrajectoryOverFourSeconds) {
             b[1].contains(ys[i][1]) && b[2].contains(ys[i][2]) && b[3].contains(ys[i][3]);
         outside += (s <= level[i + 1] && in_box) ? 0 : 1;
         ++checked;
+        for (std::size_t g = 0; g < variants.size(); ++g) {
+          const double l = variant_level[g][i + 1];
+          const std::vector<Interval> vb = variants[g]->level_box(l, box.data(), y0.data());
+          const bool inside = energy(*variants[g], ys[i], p) <= l && vb[1].contains(ys[i][1]) &&
+                              vb[2].contains(ys[i][2]) && vb[3].contains(ys[i][3]);
+          outside += inside ? 0 : 1;
+          ++checked;
+        }
       }
     }
     const std::vector<Interval> end = f.level_box(level.back(), box.data(), y0.data());
@@ -141,7 +156,16 @@ TEST(Energy, LevelSetsHoldEverySampledTrajectoryOverFourSeconds) {
         c.name, s0, level.back(), most, end[2].lo(), end[2].hi(), checked, outside);
     EXPECT_EQ(outside, 0) << c.name;
     EXPECT_GT(checked, 10000) << c.name;
+    // The narrowest y3 box at 4 s of any of them.
+    double narrowest = end[2].width();
+    for (std::size_t g = 0; g < variants.size(); ++g)
+      narrowest = std::min(
+          narrowest,
+          variants[g]->level_box(variant_level[g].back(), box.data(), y0.data())[2].width());
+    std::printf("[energy] %s: %zu turning frames, y3 width at 4 s at best %.3f rad\n", c.name,
+                variants.size(), narrowest);
     if (c.torque == 0.0) {
+      EXPECT_TRUE(variants.empty());  // no mean torque: the energy alone
       // No power in but the input's uncertainty: the bound stays within 0.2 % of the start's
       // (measured: 1.1759 against 1.1744).
       EXPECT_LT(level.back(), s0 * 1.002);
@@ -157,8 +181,63 @@ TEST(Energy, LevelSetsHoldEverySampledTrajectoryOverFourSeconds) {
                   c.name, above, peak.size());
       EXPECT_GT(most, s0 * 1.01) << c.name;  // measured: 1.0167 against 1.0008
       EXPECT_GT(above, 50) << c.name;        // measured: 108
+      // The energy alone may pass the top by 4 s; a frame turning with the arm bounds y3.
+      EXPECT_EQ(variants.size(), 5u);
+      EXPECT_LT(narrowest, 4.5) << c.name;  // measured: 3.83 rad
     }
   }
+}
+
+// The rate bound of the energy and of every turning frame holds at sampled states: the exact
+// dS/dt along the model (a central difference) never exceeds rate_bound(S(y)), and it equals the
+// frame's power formula (the arm's momentum changes at tau + w1 - fv1 y2).
+TEST(Energy, RateBoundsHoldAtSampledStatesOfEveryTurningFrame) {
+  FurutaPendulumDisturbed model;
+  const auto& energy_fn = static_cast<const FurutaEnergy&>(*model.storage());
+  const std::vector<Interval> box = paper_parameters().values;
+  const std::vector<Interval> u_box{Interval(0.048, 0.052), Interval(-0.001, 0.001)};
+  const auto frames = energy_fn.variants(box.data(), {u_box});
+  ASSERT_EQ(frames.size(), 5u);
+  std::vector<const FurutaEnergy*> all{&energy_fn};
+  for (const auto& g : frames) all.push_back(static_cast<const FurutaEnergy*>(g.get()));
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int checked = 0, above = 0;
+  double gap = 0.0, closest = 0.0;  // the formula's largest relative gap; the tightest ratio
+  for (const FurutaEnergy* g : all) {
+    const double v = g->frame_speed();
+    for (int k = 0; k < 2000; ++k) {
+      const std::vector<double> p = sample_point(box, 128 + k, rng);
+      const std::vector<double> y{0.0, v + 6.0 * u01(rng) - 3.0, 6.0 * u01(rng) - 3.0,
+                                  10.0 * u01(rng) - 5.0};
+      const double u[2] = {0.048 + 0.004 * u01(rng), 0.002 * u01(rng) - 0.001};
+      double dy[4];
+      model.rhs(y.data(), u, p.data(), dy);
+      const double h = 1e-7;
+      std::vector<double> ahead = y, behind = y;
+      for (int i = 0; i < 4; ++i) {
+        ahead[i] += h * dy[i];
+        behind[i] -= h * dy[i];
+      }
+      const double rate = (energy(*g, ahead, p) - energy(*g, behind, p)) / (2.0 * h);
+      const double power =
+          ((y[1] - v) * (u[0] - p[5] * y[1]) +
+           (u[1] + 0.5 * v * v * p[0] * std::sin(2.0 * y[2])) * y[3] - p[6] * y[3] * y[3]) /
+          p[4];
+      gap = std::max(gap, std::fabs(rate - power) / (std::fabs(power) + 1.0));
+      const double bound = g->rate_bound(energy(*g, y, p), box.data(), u_box.data());
+      above += rate <= bound + 1e-9 ? 0 : 1;
+      if (bound > 0.0) closest = std::max(closest, rate / bound);
+      ++checked;
+    }
+  }
+  std::printf(
+      "[energy] rate bounds of the energy and 5 turning frames: %d states, %d above, the "
+      "formula within %.1e, the exact rate up to %.2f of the bound\n",
+      checked, above, gap, closest);
+  EXPECT_LT(gap, 1e-5);
+  EXPECT_EQ(above, 0);
+  EXPECT_GT(closest, 0.2);  // the bound is not vacuous at these states
 }
 
 TEST(Energy, RefusesBoxesWhereItIsNoEnergyAndLevelsThatReachTheTop) {
