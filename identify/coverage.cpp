@@ -371,21 +371,30 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       r.t_reached = r.bounded_to = s.t[static_cast<std::size_t>(reached)];
       r.samples = n - 1;
       // Past the joint tube, the storage function's level set (Options::storage_bound), from
-      // the largest value it takes on the whole box at the start.
+      // the largest value it takes on the whole box at the start; with its variants for these
+      // inputs (each valid alone), the intersection of their boxes.
       const StorageFunction* f = problem.model->storage();
       if (o.storage_bound && reached + 1 < n && f != nullptr && f->applies(params.data())) {
         const auto from = static_cast<std::ptrdiff_t>(first);
         const std::vector<double> t(s.t.begin() + from, s.t.end());
         const std::vector<std::vector<Interval>> u(s.inputs.begin() + from,
                                                    s.inputs.begin() + static_cast<long>(n));
-        const std::vector<double> level =
-            storage_bounds(*f, params.data(), f->value(y0.data(), params.data()).hi(), t, u);
+        std::vector<std::unique_ptr<StorageFunction>> variants = f->variants(params.data(), u);
+        std::vector<const StorageFunction*> functions{f};
+        for (const auto& v : variants) functions.push_back(v.get());
+        std::vector<std::vector<double>> levels;
+        for (const StorageFunction* g : functions)
+          levels.push_back(
+              storage_bounds(*g, params.data(), g->value(y0.data(), params.data()).hi(), t, u));
         for (int i = reached + 1; i < n; ++i) {
-          const double l = level[static_cast<std::size_t>(i - first)];
-          if (!std::isfinite(l)) break;
-          const Interval b =
-              f->level_box(l, params.data(), y0.data())[static_cast<std::size_t>(state)];
-          if (!b.is_bounded()) break;
+          Interval b = Interval::entire();
+          for (std::size_t g = 0; g < functions.size(); ++g) {
+            const double l = levels[g][static_cast<std::size_t>(i - first)];
+            if (std::isfinite(l))
+              b = intersect(b, functions[g]->level_box(l, params.data(),
+                                                       y0.data())[static_cast<std::size_t>(state)]);
+          }
+          if (b.is_empty() || !b.is_bounded()) break;
           r.tube[static_cast<std::size_t>(i)] = b;
           const bool met = !intersect(b, r.reading[static_cast<std::size_t>(i)]).is_empty();
           ++r.bounded_t;

@@ -451,7 +451,10 @@ TEST(Coverage, PastTheTubeTheEnergysLevelSetHoldsEverySampledTrajectory) {
   EXPECT_EQ(c.n_t, tube_only.n_t);  // N_t and N_q stay the tube's
   EXPECT_EQ(c.n_q, tube_only.n_q);
   EXPECT_EQ(c.bounded_q, c.bounded_t);  // sound, and it holds the truth
-  EXPECT_GT(c.bounded_to, 3.5);         // measured: 3.97 of 4 s
+  // Measured: to 4 s, y3 within 3.72 rad, with the frames turning with the arm; the energy
+  // alone reached 3.97 s and 6.26 rad.
+  EXPECT_GT(c.bounded_to, 3.99);
+  EXPECT_LT(c.bounded_width, 4.5);
   EXPECT_LT(c.t_reached, 0.5);
 
   const OeSeries& s = problem.series.front();
