@@ -42,6 +42,20 @@ double energy(const StorageFunction& f, const std::vector<double>& y,
   return f.value(point(y).data(), point(p).data()).mid();
 }
 
+// dS/dt = grad S . f along the model, by a central difference along f.
+double rate_along(const OdeModel& model, const StorageFunction& f, const std::vector<double>& y,
+                  const double* u, const std::vector<double>& p) {
+  double dy[4];
+  model.rhs(y.data(), u, p.data(), dy);
+  const double h = 1e-7;
+  std::vector<double> ahead = y, behind = y;
+  for (int i = 0; i < 4; ++i) {
+    ahead[i] += h * dy[i];
+    behind[i] -= h * dy[i];
+  }
+  return (energy(f, ahead, p) - energy(f, behind, p)) / (2.0 * h);
+}
+
 TEST(Energy, ChangesAtTheInputPowerMinusTheFrictionLossesAlongTheModel) {
   FurutaPendulumDisturbed model;
   const StorageFunction* f = model.storage();
@@ -54,16 +68,7 @@ TEST(Energy, ChangesAtTheInputPowerMinusTheFrictionLossesAlongTheModel) {
     const std::vector<double> p = sample_point(box, 128 + k, rng);
     const std::vector<double> y{angle(rng), speed(rng), angle(rng), speed(rng)};
     const double u[2] = {torque(rng), 0.01 * torque(rng)};
-    double dy[4];
-    model.rhs(y.data(), u, p.data(), dy);
-    // dS/dt = grad S . f, by a central difference along f.
-    const double h = 1e-7;
-    std::vector<double> ahead = y, behind = y;
-    for (int i = 0; i < 4; ++i) {
-      ahead[i] += h * dy[i];
-      behind[i] -= h * dy[i];
-    }
-    const double rate = (energy(*f, ahead, p) - energy(*f, behind, p)) / (2.0 * h);
+    const double rate = rate_along(model, *f, y, u, p);
     const double power =
         (u[0] * y[1] + u[1] * y[3] - p[5] * y[1] * y[1] - p[6] * y[3] * y[3]) / p[4];
     worst = std::max(worst, std::fabs(rate - power) / (std::fabs(power) + 1.0));
@@ -211,15 +216,7 @@ TEST(Energy, RateBoundsHoldAtSampledStatesOfEveryTurningFrame) {
       const std::vector<double> y{0.0, v + 6.0 * u01(rng) - 3.0, 6.0 * u01(rng) - 3.0,
                                   10.0 * u01(rng) - 5.0};
       const double u[2] = {0.048 + 0.004 * u01(rng), 0.002 * u01(rng) - 0.001};
-      double dy[4];
-      model.rhs(y.data(), u, p.data(), dy);
-      const double h = 1e-7;
-      std::vector<double> ahead = y, behind = y;
-      for (int i = 0; i < 4; ++i) {
-        ahead[i] += h * dy[i];
-        behind[i] -= h * dy[i];
-      }
-      const double rate = (energy(*g, ahead, p) - energy(*g, behind, p)) / (2.0 * h);
+      const double rate = rate_along(model, *g, y, u, p);
       const double power =
           ((y[1] - v) * (u[0] - p[5] * y[1]) +
            (u[1] + 0.5 * v * v * p[0] * std::sin(2.0 * y[2])) * y[3] - p[6] * y[3] * y[3]) /
