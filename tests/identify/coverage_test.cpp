@@ -22,6 +22,7 @@
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
+#include "tests/support/box_sampling.h"
 
 namespace vnmpc {
 namespace {
@@ -62,17 +63,7 @@ OeProblem from_rest(const SyntheticRecording& r) {
   return pendulum_oe_problem_from_start({&r.recording}, y0, {0.0, 0.0});
 }
 
-// Sample k of a box: its corner k for k < 2^7 (bit j: the upper end of component j), else a
-// random point.
-std::vector<double> sample_point(const std::vector<Interval>& box, int k, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  std::vector<double> p;
-  for (std::size_t j = 0; j < box.size(); ++j) {
-    const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
-    p.push_back(box[j].lo() + f * box[j].width());
-  }
-  return p;
-}
+using testing::sample_point;
 
 // The point state y at sample i - 1 carried to sample i under the centre of that period's input.
 std::vector<double> step_to_sample(const OeProblem& problem, const OeSeries& s, std::size_t i,
@@ -82,6 +73,24 @@ std::vector<double> step_to_sample(const OeProblem& problem, const OeSeries& s, 
   in.values.emplace_back();
   for (const Interval& x : s.inputs[i - 1]) in.values.back().push_back(x.mid());
   return simulate_point(*problem.model, y, p, in, {s.t[i] - s.t[i - 1]}).front();
+}
+
+// A point trajectory of p from a random state of the series' first box (released at rest),
+// carried sample by sample while t <= t_to: counts its states, and those whose y3 is outside
+// `tube` at their sample.
+void check_from_rest(const OeProblem& problem, const std::vector<double>& p, double t_to,
+                     const std::vector<Interval>& tube, std::mt19937& rng, int& checked,
+                     int& escaped) {
+  const OeSeries& s = problem.series.front();
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const auto& y0 = s.states.front();
+  std::vector<double> y{y0[0].lo() + u01(rng) * y0[0].width(), 0.0,
+                        y0[2].lo() + u01(rng) * y0[2].width(), 0.0};
+  for (std::size_t i = 1; i < s.t.size() && s.t[i] <= t_to; ++i) {
+    y = step_to_sample(problem, s, i, y, p);
+    ++checked;
+    escaped += tube[i].contains(y[2]) ? 0 : 1;
+  }
 }
 
 TEST(Coverage, TheTrueModelsTubeCoversEverySampleOfTheWholeRecording) {
@@ -293,21 +302,11 @@ TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthI
   EXPECT_EQ(share.pieces, 8);
   EXPECT_GT(share.t_reached, widest.t_reached + 0.01);  // measured: 0.238 against 0.216 s
 
-  const OeSeries& s = problem.series.front();
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
   int checked = 0, escaped = 0;
-  for (int k = 0; k < 160; ++k) {
-    const std::vector<double> p = sample_point(box, k, rng);
-    const auto& y0 = s.states.front();
-    std::vector<double> y{y0[0].lo() + u01(rng) * y0[0].width(), 0.0,
-                          y0[2].lo() + u01(rng) * y0[2].width(), 0.0};
-    for (std::size_t i = 1; i < s.t.size() && s.t[i] <= share.t_reached; ++i) {
-      y = step_to_sample(problem, s, i, y, p);
-      ++checked;
-      escaped += share.tube[i].contains(y[2]) ? 0 : 1;
-    }
-  }
+  for (int k = 0; k < 160; ++k)
+    check_from_rest(problem, sample_point(box, k, rng), share.t_reached, share.tube, rng, checked,
+                    escaped);
   std::printf("[coverage] %d sampled states checked against the joint tube, %d outside\n", checked,
               escaped);
   EXPECT_GT(checked, 10000);
@@ -406,21 +405,12 @@ TEST(Coverage, PiecesOfTheIdentifiedSetReachFurtherThanPiecesOfItsBoxAndHoldItsT
   EXPECT_EQ(uncovered, 0);
 
   // And their trajectories lie in the tube.
-  const OeSeries& s = problem.series.front();
   int checked = 0, escaped = 0, sampled = 0;
   for (int k = 0; sampled < 40 && k < 200000; ++k) {
     const std::vector<double> p = sample_point(box, 128 + k, rng);
     if (!satisfies(kept, p)) continue;
     ++sampled;
-    const auto& y0 = s.states.front();
-    std::vector<double> y{
-        y0[0].lo() + std::uniform_real_distribution<double>(0, 1)(rng) * y0[0].width(), 0.0,
-        y0[2].lo() + std::uniform_real_distribution<double>(0, 1)(rng) * y0[2].width(), 0.0};
-    for (std::size_t i = 1; i < s.t.size() && s.t[i] <= of_set.t_reached; ++i) {
-      y = step_to_sample(problem, s, i, y, p);
-      ++checked;
-      escaped += of_set.tube[i].contains(y[2]) ? 0 : 1;
-    }
+    check_from_rest(problem, p, of_set.t_reached, of_set.tube, rng, checked, escaped);
   }
   std::printf("[coverage] %d states of %d parameters of the set checked, %d outside\n", checked,
               sampled, escaped);
@@ -457,26 +447,16 @@ TEST(Coverage, PastTheTubeTheEnergysLevelSetHoldsEverySampledTrajectory) {
   EXPECT_LT(c.bounded_width, 4.5);
   EXPECT_LT(c.t_reached, 0.5);
 
-  const OeSeries& s = problem.series.front();
   std::mt19937 rng(9);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
   int checked = 0, escaped = 0;
 #ifdef VNMPC_SANITIZE
   const int points = 6;
 #else
   const int points = 24;
 #endif
-  for (int k = 0; k < points; ++k) {
-    const std::vector<double> p = sample_point(box, k * 37 % 128, rng);
-    const auto& y0 = s.states.front();
-    std::vector<double> y{y0[0].lo() + u01(rng) * y0[0].width(), 0.0,
-                          y0[2].lo() + u01(rng) * y0[2].width(), 0.0};
-    for (std::size_t i = 1; i < s.t.size() && s.t[i] <= c.bounded_to; ++i) {
-      y = step_to_sample(problem, s, i, y, p);
-      ++checked;
-      escaped += c.tube[i].contains(y[2]) ? 0 : 1;
-    }
-  }
+  for (int k = 0; k < points; ++k)
+    check_from_rest(problem, sample_point(box, k * 37 % 128, rng), c.bounded_to, c.tube, rng,
+                    checked, escaped);
   std::printf("[coverage] %d sampled states checked against the tube and level set, %d outside\n",
               checked, escaped);
   EXPECT_GT(checked, 5 * 1500);

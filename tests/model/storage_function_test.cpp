@@ -16,6 +16,7 @@
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
 #include "model/point_integrator.h"
+#include "tests/support/box_sampling.h"
 
 namespace vnmpc {
 namespace {
@@ -26,16 +27,7 @@ std::vector<Interval> point(const std::vector<double>& v) {
   return out;
 }
 
-// Corner k of the box for k < 2^7, else a random point.
-std::vector<double> sample_point(const std::vector<Interval>& box, int k, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  std::vector<double> p;
-  for (std::size_t j = 0; j < box.size(); ++j) {
-    const double f = k < 128 ? static_cast<double>((k >> j) & 1) : u01(rng);
-    p.push_back(box[j].lo() + f * box[j].width());
-  }
-  return p;
-}
+using testing::sample_point;
 
 double energy(const StorageFunction& f, const std::vector<double>& y,
               const std::vector<double>& p) {
