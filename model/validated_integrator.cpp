@@ -51,6 +51,8 @@ std::string to_string(IntegrationStatus status) {
       return "max-steps";
     case IntegrationStatus::kLeftRegion:
       return "left-region";
+    case IntegrationStatus::kDeadline:
+      return "deadline";
   }
   return "?";
 }
@@ -672,6 +674,8 @@ ValidatedIntegratorSummary ValidatedIntegrator::advance(SetState& st,
   while (st.t < t_end) {
     if (summary.steps >= options_.max_steps)
       return finish(IntegrationStatus::kMaxSteps, "max_steps reached");
+    if (deadline_ && std::chrono::steady_clock::now() > *deadline_)
+      return finish(IntegrationStatus::kDeadline, "the caller's deadline passed");
     const double remaining = t_end - st.t;
     for (int i = 0; i < n; ++i) {
       yc[i] = Interval(st.center[i]);

@@ -23,6 +23,7 @@
 
 #include <array>
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -127,6 +128,7 @@ enum class IntegrationStatus {
   kBlowUp,             ///< the enclosure became unbounded or wider than blow_up_width
   kMaxSteps,           ///< max_steps reached
   kLeftRegion,         ///< a step's box left the region given to advance() (keep_inside)
+  kDeadline,           ///< the caller's wall-clock deadline passed (set_deadline)
 };
 std::string to_string(IntegrationStatus status);
 
@@ -240,6 +242,12 @@ class ValidatedIntegrator {
   const ValidatedIntegratorOptions& options() const { return options_; }
   const OdeModel& model() const { return model_; }
 
+  /// A wall-clock time after which advance() stops before its next step (kDeadline, not ok;
+  /// the tube up to there stays valid); none by default. The validated NMPC sets its step's.
+  void set_deadline(std::optional<std::chrono::steady_clock::time_point> deadline) {
+    deadline_ = deadline;
+  }
+
  private:
   struct Workspace;
   const OdeModel& model_;
@@ -247,6 +255,7 @@ class ValidatedIntegrator {
   std::unique_ptr<Workspace> ws_;
   std::vector<bool> used_state_;
   bool affine_in_inputs_ = false;  // f is affine in the inputs (every input enters linearly)
+  std::optional<std::chrono::steady_clock::time_point> deadline_;
 };
 
 }  // namespace vnmpc

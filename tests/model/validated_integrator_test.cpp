@@ -9,6 +9,7 @@
 #include "model/validated_integrator.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -289,6 +290,27 @@ TEST(ValidatedIntegrator, AcceptsASecondModelWithoutChanges) {
          1000};
   long trajectories = 0;
   check_case(model, c, {}, trajectories);
+}
+
+TEST(ValidatedIntegrator, StopsAtTheCallersDeadlineWithTheTubeSoFar) {
+  ModelOf<DampedPendulumDynamics> model;
+  const std::vector<Interval> p{Interval(9.7, 9.9), Interval(0.4, 0.6)};
+  const std::vector<Interval> u{Interval(-0.2, 0.2)};
+  ValidatedIntegrator vi(model);
+  SetState st = vi.initial({Interval(0.9, 1.0), Interval(-0.1, 0.1)}, p);
+  vi.set_deadline(std::chrono::steady_clock::now() - std::chrono::seconds(1));
+  Tube tube;
+  const ValidatedIntegratorSummary late = vi.advance(st, p, u, 1.0, &tube);
+  EXPECT_EQ(late.status, IntegrationStatus::kDeadline);
+  EXPECT_FALSE(late.ok());
+  EXPECT_EQ(late.steps, 0);
+  EXPECT_EQ(st.t, 0.0);
+  EXPECT_TRUE(tube.steps.empty());
+  // Without it the same call completes, from where the stopped one left the set.
+  vi.set_deadline(std::nullopt);
+  const ValidatedIntegratorSummary done = vi.advance(st, p, u, 1.0, &tube);
+  EXPECT_TRUE(done.ok()) << done.brief_report();
+  EXPECT_EQ(st.t, 1.0);
 }
 
 TEST(ValidatedIntegrator, PointProblemIsTightAndMatchesTheReference) {
