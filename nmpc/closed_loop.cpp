@@ -257,6 +257,8 @@ ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& 
     rec.readings = readings;
     rec.box = obs.box;
     rec.observer = obs.status;
+    // A period's work: the observer's update that gave this box, then the NMPC step.
+    rec.observer_seconds = obs.seconds;
     // Reference band and limits at the step's start.
     bool in_band = true;
     for (int i = 0; i < n; ++i) {
@@ -279,7 +281,8 @@ ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& 
                                       : estimator.x()[i]);
     }
     rec.used_point_estimate = !narrow;
-    NmpcStepSummary s = controller.step(obs.box, t0, &estimate);
+    // The observer's update that gave this box used part of the period already.
+    NmpcStepSummary s = controller.step(obs.box, t0, &estimate, obs.seconds);
     rec.status = s.status;
     rec.proved = s.proved && box_proved;
     rec.applied = s.applied;
@@ -313,7 +316,6 @@ ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& 
     const std::vector<Interval> reading_box = options.encoders.intervals(readings);
     obs = observer.update(rec.box, u_box, t0, t1, reading_box);
     estimator.update(rec.applied, reading_box);
-    rec.observer_seconds = obs.seconds;
     rec.predicted = obs.tube;
     if (obs.status == ObserverStatus::kRefuted) {
       sum.model_refuted = true;

@@ -96,6 +96,8 @@ struct ClosedLoopStep {
   Tube planned;    ///< the NMPC's proved tube (first period, or the horizon: keep_horizon_tubes)
   Tube predicted;  ///< the observer's prediction over [t, t + Tc] for the applied input
   int simulations = 0, backtracks = 0;
+  /// The period's work: the observer's update that gave `box` (0 at the first step), then the
+  /// NMPC step, whose time budget is what the update left of the period.
   double nmpc_seconds = 0.0, observer_seconds = 0.0;
   bool used_point_estimate = false;  ///< the baseline started from the point estimate
   bool box_proved = false;           ///< `box` is proved to contain the plant's state

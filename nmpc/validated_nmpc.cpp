@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -147,6 +148,13 @@ std::pair<std::vector<Interval>, std::vector<Interval>> bisect_input(
   return {left, right};
 }
 
+/// The wall time of the last two pieces of work of one kind.
+struct Recent {
+  double last = 0.0, before = 0.0;
+  void add(double s) { before = std::exchange(last, s); }
+  double predict() const { return std::max(last, before); }
+};
+
 }  // namespace
 
 struct ValidatedNmpc::Impl {
@@ -156,7 +164,8 @@ struct ValidatedNmpc::Impl {
   BaselineNmpc baseline;
   PointCost point;
   std::vector<double> p_mid;
-  Sequence previous;  // the last sequence (proved, or the fallback's widened), for the guide
+  Sequence previous;    // the last sequence (proved, or the fallback's widened), for the guide
+  Recent single, pair;  // one simulation, a bisection's two: the time budget's predictions
   tbb::task_arena arena;
 
   Impl(const NmpcProblem& pr, const NmpcOptions& op)
@@ -311,10 +320,14 @@ ValidatedNmpc::ValidatedNmpc(NmpcProblem problem, NmpcOptions options)
 
 ValidatedNmpc::~ValidatedNmpc() = default;
 
-void ValidatedNmpc::reset() { impl_->previous.clear(); }
+void ValidatedNmpc::reset() {
+  impl_->previous.clear();
+  impl_->single = {};
+  impl_->pair = {};
+}
 
 NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, double t,
-                                    const std::vector<double>* estimate) {
+                                    const std::vector<double>* estimate, double spent) {
   const auto t_start = Clock::now();
   Impl& im = *impl_;
   const int n = problem_.n_states();
@@ -336,6 +349,8 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
   // The guide: the first candidate of each stage.
   Sequence guide;
   double baseline_seconds = 0.0;
+  // The baseline's plan from this state, kept for the fallback: the same solve would give it.
+  std::optional<BaselineResult> baseline_plan;
   std::vector<double> centre;
   if (estimate) {
     if (static_cast<int>(estimate->size()) != n)
@@ -365,9 +380,9 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
       warm.push_back(v);
     }
     if (!warm.empty()) warm.push_back(warm.back());
-    const BaselineResult b = im.baseline.solve(centre, warm);
-    baseline_seconds = b.seconds;
-    for (const auto& u : b.inputs) guide.push_back(widen(u));
+    baseline_plan = im.baseline.solve(centre, warm);
+    baseline_seconds = baseline_plan->seconds;
+    for (const auto& u : baseline_plan->inputs) guide.push_back(widen(u));
   }
 
   // Algorithm 1: depth-first over the stages, bisect-check within each. A start box outside
@@ -404,12 +419,38 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
   int k = 0;
   init_stage(0);
   if (!start_inside) stack[0].clear();
-  auto over_budget = [&] {
-    return out.simulations >= options_.max_simulations ||
-           (options_.time_budget > 0.0 && since(t_start) > options_.time_budget);
+  // The time budget is a deadline for the whole control period (`spent` of it gone before this
+  // call): a simulation that would end past it is not started. Its cost is predicted from the
+  // same kind of work just before (the longer of the last two, carried over from the previous
+  // step), so that the search rarely starts what the deadline then stops.
+  Recent& single = im.single;
+  Recent& pair = im.pair;
+  const double deadline = options_.time_budget - std::max(spent, 0.0);
+  // A simulation still running near the end of the period (at 0.95 of it, or at the deadline
+  // when the budget is longer) stops there: it is not safe, and the search then ends.
+  std::optional<Clock::time_point> stop;
+  if (options_.time_budget > 0.0) {
+    const double hard = std::max(deadline, 0.95 * tc - std::max(spent, 0.0));
+    stop = t_start + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(std::max(hard, 0.0)));
+  }
+  for (Worker& w : im.workers) {
+    w.integrator->set_deadline(stop);
+    if (w.sensitivity) w.sensitivity->set_deadline(stop);
+  }
+  // `needed` simulations more, predicted to take `predicted` seconds.
+  auto over_budget = [&](int needed, double predicted) {
+    return out.simulations + needed > options_.max_simulations ||
+           (options_.time_budget > 0.0 && since(t_start) + predicted > deadline);
   };
+  auto timed = [](Recent& r, auto&& work) {
+    const auto t0 = Clock::now();
+    work();
+    r.add(since(t0));
+  };
+  const double pair_factor = im.workers.size() < 2 ? 2.0 : 1.0;
   while (true) {
-    if (over_budget()) {
+    if (over_budget(0, 0.0)) {
       budget = true;
       break;
     }
@@ -422,13 +463,21 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     Node node = std::move(stack[k].back());
     stack[k].pop_back();
     if (!node.evaluated) {
-      evaluate(w0, node, k);
+      if (over_budget(1, single.predict())) {
+        budget = true;
+        break;
+      }
+      timed(single, [&] { evaluate(w0, node, k); });
       ++out.simulations;
     }
     const bool wide = wider_than(node.u, tol);
     if (node.r.ok) {
       bool accept = !wide || node.r.in_reference;
       if (!accept && options_.sensitivity_test) {
+        if (over_budget(1, single.predict())) {
+          budget = true;
+          break;
+        }
         accept = !im.sensitive(w0, from(k), node.u, t_end(k));
         ++out.simulations;
       }
@@ -445,10 +494,16 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     } else if (!wide) {
       continue;  // dead end
     }
+    if (over_budget(2, pair.last > 0.0 ? pair.predict() : pair_factor * single.predict())) {
+      budget = true;
+      break;
+    }
     auto [lu, ru] = bisect_input(node.u);
     Node left{lu, false, {}}, right{ru, false, {}};
-    im.run_pair([&](Worker& w) { evaluate(w, left, k); },
-                [&](Worker& w) { evaluate(w, right, k); });
+    timed(pair, [&] {
+      im.run_pair([&](Worker& w) { evaluate(w, left, k); },
+                  [&](Worker& w) { evaluate(w, right, k); });
+    });
     out.simulations += 2;
     auto rank = [](const Node& x) {
       return std::make_pair(x.r.ok ? 0 : 1, x.r.ok ? x.r.key : 0.0);
@@ -474,14 +529,24 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     std::vector<Interval> u1 =
         options_.refine_start == RefineStart::kFullRange ? problem_.input_limits : seq[0];
     bool u1_proved = options_.refine_start == RefineStart::kAlgorithm1;
-    while (wider_than(u1, tol) && !over_budget()) {
+    // A refinement evaluates two whole sequences; the first is predicted from Algorithm 1's
+    // mean cost per simulation.
+    Recent refinement;
+    const double per_simulation =
+        out.simulations > 0 ? out.seconds.algorithm1 / out.simulations : 0.0;
+    auto predicted_refinement = [&] {
+      return refinement.last > 0.0 ? refinement.predict() : pair_factor * np * per_simulation;
+    };
+    while (wider_than(u1, tol) && !over_budget(2 * np, predicted_refinement())) {
       auto [lu, ru] = bisect_input(u1);
       Sequence sl = seq, sr = seq;
       sl[0] = lu;
       sr[0] = ru;
       Impl::SequenceResult rl, rr;
-      im.run_pair([&](Worker& w) { rl = im.evaluate_sequence(w, start, sl, t); },
-                  [&](Worker& w) { rr = im.evaluate_sequence(w, start, sr, t); });
+      timed(refinement, [&] {
+        im.run_pair([&](Worker& w) { rl = im.evaluate_sequence(w, start, sl, t); },
+                    [&](Worker& w) { rr = im.evaluate_sequence(w, start, sr, t); });
+      });
       out.simulations += rl.simulations + rr.simulations;
       if (!rl.ok && !rr.ok) break;
       const bool take_left =
@@ -518,6 +583,13 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
       for (const auto& x : im.previous[1]) out.applied.push_back(x.mid());
       im.previous.erase(im.previous.begin());
       im.previous.push_back(im.previous.back());
+      done = true;
+    }
+    if (!done && baseline_plan) {
+      // The guide's solve, from the same state and warm start: solving again gives the same plan.
+      out.applied = baseline_plan->inputs[0];
+      im.previous.clear();
+      for (const auto& u : baseline_plan->inputs) im.previous.push_back(widen(u));
       done = true;
     }
     if (!done) {

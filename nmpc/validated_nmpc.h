@@ -93,8 +93,17 @@ struct NmpcOptions {
   bool sensitivity_test = false;
   double sensitivity_epsilon = 1e-3;
   /// Budget per control step: one-period validated simulations in all, and seconds (0: none).
+  /// The seconds are a deadline for the whole period, measured from the start of step() and
+  /// less what the caller says it spent before (the observer): a simulation, bisection or
+  /// refinement predicted to end past it is not started, one still running at 0.95 of the
+  /// period (or at the deadline, if later) is stopped and counts as not safe, and without a
+  /// proof the fallback's input is the guide's plan, already solved. With a guide other than
+  /// the baseline, the fallback's solve comes after the deadline.
   int max_simulations = 200;
   double time_budget = 0.0;
+  /// The time budget a real-time loop uses (the CLI's and the bench's default): 0.8 of the
+  /// period, which left every period within its length in the runs of docs/nmpc.md.
+  static double real_time_budget(double period) { return 0.8 * period; }
   /// Threads evaluating the two halves of a bisection at once (1 or 2).
   int threads = 1;
   ValidatedIntegratorOptions integrator = default_integrator();
@@ -149,9 +158,10 @@ class ValidatedNmpc {
 
   /// One control step from the state box (n, bounded) at time t. `estimate` (n, may be null):
   /// the point the baseline (guide and fallback) starts from; the box's midpoint otherwise. It
-  /// plays no part in the proof.
+  /// plays no part in the proof. `spent`: seconds of the control period already used (the
+  /// observer's update), taken off the time budget.
   NmpcStepSummary step(const std::vector<Interval>& state_box, double t = 0.0,
-                       const std::vector<double>* estimate = nullptr);
+                       const std::vector<double>* estimate = nullptr, double spent = 0.0);
   /// Forgets the warm start.
   void reset();
 

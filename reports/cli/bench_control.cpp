@@ -80,6 +80,7 @@ void run_controller_bench(const std::vector<std::string>& names, const Controlle
     std::vector<double> plant;
     for (const auto& x : params) plant.push_back(x.mid());
     std::vector<double> step_seconds;
+    double period = 0.0;
     int steps = 0, proved = 0;
     std::vector<std::string> reach;
     bool held = true;
@@ -87,6 +88,7 @@ void run_controller_bench(const std::vector<std::string>& names, const Controlle
       std::vector<double> y0;
       for (const auto& x : y0_box) y0.push_back(x.mid());
       const NmpcProblem problem = pendulum_problem(model, params);
+      period = problem.period;
       if (baseline_only) {
         // The point-model NMPC on the true state (no observer): its solve time per step.
         BaselineNmpc b(problem);
@@ -114,7 +116,7 @@ void run_controller_bench(const std::vector<std::string>& names, const Controlle
       NmpcOptions nopt;
       nopt.threads = threads;
       nopt.max_simulations = o.max_simulations;
-      nopt.time_budget = 0.75 * problem.period;
+      nopt.time_budget = NmpcOptions::real_time_budget(problem.period);
       ValidatedNmpc controller(problem, nopt);
       GuaranteedObserver observer(model, params, {0, 2}, nopt.integrator);
       ClosedLoopOptions c;
@@ -137,6 +139,8 @@ void run_controller_bench(const std::vector<std::string>& names, const Controlle
     const double med = median_of(step_seconds);
     const double mx =
         step_seconds.empty() ? 0.0 : *std::max_element(step_seconds.begin(), step_seconds.end());
+    const long overran = std::count_if(step_seconds.begin(), step_seconds.end(),
+                                       [&](double s) { return s > period; });
     const std::string model_name = paper_box ? "paper box" : "LSMI point";
     const std::string what = baseline_only ? "baseline NMPC (NLopt, point model, true state)"
                                            : "validated NMPC, " + model_name + ", " +
@@ -145,11 +149,13 @@ void run_controller_bench(const std::vector<std::string>& names, const Controlle
                                   ? "- (not validated)"
                                   : reports::fmt(100.0 * proved / std::max(1, steps), 3) + " %";
     rows.push_back({name, what, reports::fmt(med * 1e3, 3), reports::fmt(mx * 1e3, 3), share,
-                    reach[0] + " / " + reach[1], held ? "yes" : "no", med <= 0.016 ? "yes" : "no"});
+                    reach[0] + " / " + reach[1], held ? "yes" : "no",
+                    std::to_string(overran) + " of " + std::to_string(step_seconds.size())});
     nlohmann::json j;
     j["problem"] = name;
     j["median_step_seconds"] = med;
     j["max_step_seconds"] = mx;
+    j["periods_overrun"] = overran;
     j["steps"] = steps;
     j["proved_steps"] = baseline_only ? nlohmann::json(nullptr) : nlohmann::json(proved);
     j["reached_reference_at"] = reach;

@@ -219,7 +219,7 @@ int run_bench(const BenchOptions& o) {
     std::cout << reports::markdown_table(
         {"controller", "what", "median ms / step", "max ms / step", "proved steps",
          "reached y3 band at (s), from 0 / from [149, 150] deg", "limits held",
-         "median within 16 ms"},
+         "periods over 16 ms"},
         controller_rows);
   }
   if (!o.json && !rows.empty()) {

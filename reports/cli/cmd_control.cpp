@@ -119,7 +119,7 @@ int run_control(const ControlOptions& o) {
   nopt.refine_start = parse_enum(parse_refine_start, o.refine_start, "--refine-start");
   nopt.sensitivity_test = o.sensitivity;
   nopt.max_simulations = o.max_simulations;
-  nopt.time_budget = o.time_budget < 0.0 ? 0.75 * o.tc : o.time_budget;
+  nopt.time_budget = o.time_budget < 0.0 ? NmpcOptions::real_time_budget(o.tc) : o.time_budget;
   nopt.guide_width = o.guide_width;
   nopt.baseline.limit_margin = o.baseline_margin;
   nopt.threads = o.threads;
@@ -247,9 +247,9 @@ Subcommand add_control(CLI::App& root) {
   app->add_option("--max-simulations", o->max_simulations,
                   "Search budget per step (one-period validated simulations)")
       ->capture_default_str();
-  app->add_option(
-         "--time-budget", o->time_budget,
-         "Search budget per step (s; 0: none; default 0.75 Tc, so that a step fits its period)")
+  app->add_option("--time-budget", o->time_budget,
+                  "Search budget per step (s; 0: none; the observer's update included; default 0.8 "
+                  "Tc, so that a period's work fits it)")
       ->capture_default_str();
   app->add_option("--guide-width", o->guide_width,
                   "Width of the guide's intervals (N*m; 0: points)")

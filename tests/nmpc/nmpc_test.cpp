@@ -183,5 +183,42 @@ TEST(Baseline, SwingsThePointModelUpInItsPrediction) {
   EXPECT_GT(most, 1.5);
 }
 
+TEST(ValidatedNmpc, TheTimeBudgetIsADeadlineForThePeriodAndTheFallbackIsTheGuidesPlan) {
+  FurutaPendulum model;
+  const NmpcProblem p = pendulum_problem(model, paper_parameters().midpoint().values);
+  const std::vector<Interval> box{Interval(0.0), Interval(0.0), Interval(-0.01, 0.01),
+                                  Interval(0.0)};
+  const std::vector<double> centre{0.0, 0.0, 0.0, 0.0};
+  const BaselineResult plan = BaselineNmpc(p, NmpcOptions{}.baseline).solve(centre);
+
+  // The observer used the whole period already: no simulation starts, and the input sent is
+  // the guide's plan (not solved a second time, and the same as solving it again).
+  NmpcOptions o;
+  o.time_budget = 0.016;
+  ValidatedNmpc late(p, o);
+  const NmpcStepSummary s = late.step(box, 0.0, nullptr, 0.016);
+  EXPECT_EQ(s.status, NmpcStatus::kBudget);
+  EXPECT_EQ(s.simulations, 0);
+  EXPECT_FALSE(s.proved);
+  ASSERT_EQ(s.applied.size(), 1u);
+  EXPECT_EQ(s.applied[0], plan.inputs[0][0]);
+
+  // With the period left to it, the same step searches.
+  ValidatedNmpc on_time(p, o);
+  const NmpcStepSummary t = on_time.step(box, 0.0, nullptr, 0.0);
+  EXPECT_GT(t.simulations, 0);
+
+  // A budget in simulations is never overrun, even by a bisection's pair.
+  for (int budget : {1, 2, 3, 5, 8}) {
+    NmpcOptions c;
+    c.max_simulations = budget;
+    ValidatedNmpc capped(pendulum_problem(model, paper_parameters().values), c);
+    const NmpcStepSummary r = capped.step(box);
+    EXPECT_LE(r.simulations, budget) << budget;
+    EXPECT_EQ(r.status, NmpcStatus::kBudget) << budget;
+    ASSERT_EQ(r.applied.size(), 1u);
+  }
+}
+
 }  // namespace
 }  // namespace vnmpc
