@@ -365,6 +365,8 @@ ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& 
     const std::size_t h = sorted.size() / 2;
     sum.median_step_seconds = sorted.size() % 2 ? sorted[h] : 0.5 * (sorted[h - 1] + sorted[h]);
     sum.max_step_seconds = sorted.back();
+    sum.periods_overrun = static_cast<int>(
+        std::count_if(sorted.begin(), sorted.end(), [&](double x) { return x > tc; }));
   }
   return result;
 }

@@ -118,6 +118,7 @@ struct ClosedLoopSummary {
   int steps = 0, proved_steps = 0, fallback_steps = 0, refuted_steps = 0;
   bool model_refuted = false;
   double median_step_seconds = 0.0, max_step_seconds = 0.0;  ///< NMPC + observer per step
+  int periods_overrun = 0;  ///< steps whose NMPC + observer time exceeded the control period
   /// Guarantee checks and escapes: trajectory vs the prediction for the applied input, vs the
   /// proved plan's first period, and the state vs the observer's box (only proved steps count).
   long checks = 0, prediction_escapes = 0, plan_escapes = 0, box_escapes = 0;

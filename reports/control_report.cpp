@@ -95,7 +95,8 @@ nlohmann::json control_summary_json(const ControlRecord& r) {
   j["step_seconds"] = {{"median", s.median_step_seconds},
                        {"max", s.max_step_seconds},
                        {"nmpc_median", median(nmpc)},
-                       {"observer_median", median(obs)}};
+                       {"observer_median", median(obs)},
+                       {"periods_overrun", s.periods_overrun}};
   j["period"] = r.problem->period;
   j["horizon"] = r.problem->horizon;
   j["guarantee_checks"] = {{"checks", s.checks},

@@ -192,7 +192,8 @@ int run_control(const ControlOptions& o) {
               : std::string("not reached"))
       << "; limits " << (s.constraints_held ? "held" : "VIOLATED") << "; step median "
       << reports::fmt(s.median_step_seconds * 1e3, 3) << " ms, max "
-      << reports::fmt(s.max_step_seconds * 1e3, 3) << " ms -> " << o.out;
+      << reports::fmt(s.max_step_seconds * 1e3, 3) << " ms, " << s.periods_overrun << " over the "
+      << reports::fmt(o.tc * 1e3, 3) << " ms period -> " << o.out;
   status(msg.str());
   if (s.prediction_escapes + s.plan_escapes + s.box_escapes > 0 && !s.model_refuted)
     throw CannotDo(
