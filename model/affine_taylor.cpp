@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 
@@ -187,6 +188,54 @@ void linearised(const AffineView& x, const Interval& f0, const Interval& f1, con
   }
 }
 
+// z = f(x) by the second-order expansion at the centre, for when x has product symbols:
+// f(x) = f(xc) + f'(xc) X + f''(xc)/2 X^2 + E3 with |E3| <= e3 rad^3 (e3 an upper bound of
+// |f'''| / 6 over the range). With X = L + R (L = sum_s l_s e_s, |R| <= r):
+//     X^2 = sum_s l_s^2 e_s^2 + sum_{s != t} l_s l_t e_s e_t + (2 L + R) R,
+// the diagonal in [0, D] (D = sum l_s^2: D / 2 to the centre, D / 2 to the radius), the pairs
+// that have a product symbol exactly on it (2 l_s l_t e_at), the other pairs and the R terms
+// into the radius: |.| <= Lmag^2 - D - P + (2 Lmag + r) r (Lmag = sum |l_s|, P = sum over the
+// paired 2 |l_s l_t|). So the quadratic dependence on the parameters, which the first-order
+// linearisation bounds afresh at every step as rad^2 / 2, is carried as a product's is. f0, f1
+// and f2 enclose f(xc), f'(xc) and f''(xc) / 2. Returns false, z untouched, when the error
+// radius would not be below `than` (the caller keeps its first-order form).
+bool quadratic(const AffineView& x, double xrad, const Interval& f0, const Interval& f1,
+               const Interval& f2, double e3, const SymbolPair* pairs, int n_pairs, double than,
+               Form z, int n) {
+  double lmag = 0.0, dsum = 0.0;
+  for (int s = 0; s < n; ++s) {
+    lmag += std::fabs(x.l[s]);
+    dsum += x.l[s] * x.l[s];
+  }
+  double pabs = 0.0;  // sum over the paired of 2 |l_s l_t|
+  for (int q = 0; q < n_pairs; ++q) pabs += std::fabs(2.0 * x.l[pairs[q].s] * x.l[pairs[q].t]);
+  const double lmag_up = inflate(lmag, n + 1.0);
+  const double d_lo = dsum * (1.0 - (n + 4.0) * kU), d_up = inflate(dsum, 2.0 * n + 2.0);
+  const double p_lo = pabs * (1.0 - (n_pairs + 4.0) * kU), p_up = inflate(pabs, n_pairs + 2.0);
+  const double r = *x.r;
+  // |the unpaired part of X^2|, an upper bound.
+  const double other = std::max(sub_up(mul_up(lmag_up, lmag_up), add_down(d_lo, p_lo)), 0.0);
+  const double q_bound = inflate(0.5 * d_up + other + (2.0 * lmag_up + r) * r, 8.0) +
+                         (n + n_pairs + 4.0) * kTiny;  // underflow in the lower bounds
+  const double rad3 = inflate(xrad * xrad * xrad, 4.0);
+  const Interval constant = f0 + f2 * Interval(0.5 * d_lo, 0.5 * d_up);
+  const double m1 = f1.mid(), m2 = f2.mid();
+  // The error radius first, so that nothing is written when the result would be worse. The
+  // coefficients below have at most four roundings each (8 kU of their magnitude covers them).
+  double mag = std::fabs(m2) * p_up + std::fabs(constant.mid());
+  for (int s = 0; s < n; ++s) mag += std::fabs(m1 * x.l[s]);
+  const double e = inflate(constant.rad() + f1.rad() * lmag_up + f1.mag() * r + f2.rad() * p_up +
+                               f2.mag() * q_bound + e3 * rad3 + mag * (8.0 * kU),
+                           2.0 * n + 16.0);
+  if (!(e < than)) return false;
+  *z.c = constant.mid();
+  for (int s = 0; s < n; ++s) z.l[s] = x.l[s] * m1;
+  for (int q = 0; q < n_pairs; ++q)
+    z.l[pairs[q].at] += m2 * (2.0 * x.l[pairs[q].s] * x.l[pairs[q].t]);
+  *z.r = e;
+  return true;
+}
+
 }  // namespace
 
 void AffineTaylorEvaluator::polynomial(int state, int order, const Interval& h, Input& out) const {
@@ -248,6 +297,17 @@ bool AffineTaylorEvaluator::run(const std::vector<Input>& y0, const std::vector<
         q.s == q.t) {
       throw std::invalid_argument("AffineTaylorEvaluator::run: a symbol pair out of range");
     }
+  }
+  // Each unordered pair at most once: the second-order expansions (quadratic()) subtract the
+  // paired terms from the unpaired part's bound.
+  pair_keys_.clear();
+  for (const SymbolPair& q : pairs) {
+    pair_keys_.push_back(static_cast<std::uint64_t>(std::min(q.s, q.t)) << 32 |
+                         static_cast<std::uint64_t>(std::max(q.s, q.t)));
+  }
+  std::sort(pair_keys_.begin(), pair_keys_.end());
+  if (std::adjacent_find(pair_keys_.begin(), pair_keys_.end()) != pair_keys_.end()) {
+    throw std::invalid_argument("AffineTaylorEvaluator::run: a symbol pair named twice");
   }
   n_ = symbols;
   stride_ = std::max(symbols, 1);
@@ -414,6 +474,14 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
           const Interval rem = Interval(0.0, sqr(Interval(brad)).hi()) / pow(range, 3);
           linearised(b, f0, -sqr(f0), rem, whole, rc, n);
         }
+        if (n_pairs_ > 0) {
+          // 1/x = 1/xc - X/xc^2 + X^2/xc^3 - X^3/xi^4: |f'''| / 6 <= 1 / min|x|^4.
+          const Interval f0 = Interval(1.0) / Interval(*b.c);
+          const double lo_mag = sigma > 0.0 ? range.lo() : -range.hi();
+          const double e3 = (Interval(1.0) / pow(Interval(lo_mag), 4)).hi();
+          quadratic(b, rad(nd.b, 0), f0, -sqr(f0), f0 * sqr(f0), e3, pairs_, n_pairs_, *rc.r, rc,
+                    n);
+        }
       }
       const AffineView recip{rc.c, rc.l, rc.r, n};
       const double recip_rad = radius_of(rc.l, *rc.r, n);
@@ -449,6 +517,13 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
         const Interval sq(0.0, half_sq.hi());
         linearised(x, s0, c0, -(sq * sr), sr, zs, n);
         linearised(x, c0, -s0, -(sq * cr), cr, zc, n);
+        if (n_pairs_ > 0) {  // sin''' = -cos, cos''' = sin: |f'''| / 6 over the range
+          const Interval half(0.5);
+          quadratic(x, xrad, s0, c0, -(s0 * half), div_up(cr.mag(), 6.0), pairs_, n_pairs_, *zs.r,
+                    zs, n);
+          quadratic(x, xrad, c0, -s0, -(c0 * half), div_up(sr.mag(), 6.0), pairs_, n_pairs_, *zc.r,
+                    zc, n);
+        }
       } else {
         // s_k = (1/k) sum j a_j c_{k-j},  c_k = -(1/k) sum j a_j s_{k-j}
         std::vector<double>& scratch = scratch_;

@@ -12,6 +12,7 @@
 // is bounded a posteriori (round-to-nearest sums with gamma_n factors, as in the interval
 // evaluator); no rounding-mode switches.
 
+#include <cstdint>
 #include <vector>
 
 #include "model/expression.h"
@@ -23,7 +24,9 @@ namespace vnmpc::internal {
 /// forms put the bilinear part x_s y_t + x_t y_s of such pairs on e_at instead of into r, so a
 /// quadratic dependence (an uncertain parameter times an uncertain input, two parameters) is
 /// carried, as in a second-order Taylor model, rather than bounded afresh at every operation.
-/// Sound whatever the caller does with e_at later: e_s e_t lies in [-1, 1].
+/// Sound whatever the caller does with e_at later: e_s e_t lies in [-1, 1]. sin, cos and the
+/// reciprocal of a form take their second-order expansion when that is tighter, with the
+/// quadratic part on the same symbols. Each unordered pair may be named once.
 struct SymbolPair {
   int s;
   int t;
@@ -53,7 +56,8 @@ class AffineTaylorEvaluator {
 
   /// Coefficients y^[0..order] for states, inputs and parameters given as affine forms over
   /// `symbols` symbols (each of y0/u/p has graph.states()/inputs()/params() entries).
-  /// `pairs` (may be empty) names the product symbols (each index < symbols, s != t).
+  /// `pairs` (may be empty) names the product symbols (each index < symbols, s != t, each
+  /// unordered pair once).
   /// Returns false if a reciprocal's range contains zero (no enclosure).
   bool run(const std::vector<Input>& y0, const std::vector<Input>& u, const std::vector<Input>& p,
            int symbols, int order, const std::vector<SymbolPair>& pairs = {});
@@ -88,6 +92,7 @@ class AffineTaylorEvaluator {
   std::vector<double> rad_;  // per slot: sum |l| + r, rounded up (the form's radius)
   std::vector<double> recip_c_, recip_l_, recip_r_;  // per division node: 1 / b_0 as a form
   std::vector<double> scratch_;                      // two forms (no allocation after the first)
+  std::vector<std::uint64_t> pair_keys_;             // run()'s check that no pair repeats
   mutable std::vector<double> poly_scratch_;         // one form, for polynomial()
   bool ok_ = true;
 };
