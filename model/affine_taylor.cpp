@@ -477,8 +477,7 @@ void AffineTaylorEvaluator::node_order(int i, int k) {
         if (n_pairs_ > 0) {
           // 1/x = 1/xc - X/xc^2 + X^2/xc^3 - X^3/xi^4: |f'''| / 6 <= 1 / min|x|^4.
           const Interval f0 = Interval(1.0) / Interval(*b.c);
-          const double lo_mag = sigma > 0.0 ? range.lo() : -range.hi();
-          const double e3 = (Interval(1.0) / pow(Interval(lo_mag), 4)).hi();
+          const double e3 = (Interval(1.0) / pow(Interval(lo), 4)).hi();
           quadratic(b, rad(nd.b, 0), f0, -sqr(f0), f0 * sqr(f0), e3, pairs_, n_pairs_, *rc.r, rc,
                     n);
         }
