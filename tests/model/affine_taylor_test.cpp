@@ -206,7 +206,8 @@ struct FunctionsDynamics {
 
 // Error radius of sin, cos and 1/x of forms over three parameter symbols, with or without
 // their product symbols; every sampled point of the pairs' manifold must lie in the forms.
-std::array<double, 3> function_radii(bool with_pairs, double spread) {
+// `remainder`: the arguments' error radii, relative to the spread (sampled at both ends).
+std::array<double, 3> function_radii(bool with_pairs, double spread, double remainder = 0.002) {
   ModelOf<FunctionsDynamics> model;
   const int n = 3, np = 3;
   std::vector<internal::SymbolPair> pairs;
@@ -219,7 +220,7 @@ std::array<double, 3> function_radii(bool with_pairs, double spread) {
   const double centre[] = {0.7, 1.3, 0.0}, weight[3][3] = {{0.5, -0.3, 0.2}, {0.2, 0.4, -0.1}};
   std::vector<AffineTaylorEvaluator::Input> y(n), p(np);
   for (int i = 0; i < n; ++i) {
-    y[i] = {centre[i], std::vector<double>(N, 0.0), i == 2 ? 0.0 : 0.002 * spread};
+    y[i] = {centre[i], std::vector<double>(N, 0.0), i == 2 ? 0.0 : remainder * spread};
     for (int j = 0; j < np; ++j) y[i].l[j] = spread * weight[i][j];
   }
   if (with_pairs) y[0].l[np] = 0.05 * spread;  // a state that already holds a product symbol
@@ -238,7 +239,7 @@ std::array<double, 3> function_radii(bool with_pairs, double spread) {
       return v + Interval(extra);
     };
     const double r0 = y[0].r * (k % 3 == 0 ? 1.0 : k % 3 == 1 ? -1.0 : unit(rng));
-    const double r1 = y[1].r * unit(rng);
+    const double r1 = y[1].r * (k % 3 == 0 ? -1.0 : k % 3 == 1 ? 1.0 : unit(rng));
     const Interval truth[] = {sin(value(0, r0)), cos(value(0, r0)), Interval(1.0) / value(1, r1)};
     for (int i = 0; i < n; ++i) {
       const internal::AffineView f = affine.coef(i, 1);
@@ -271,6 +272,14 @@ TEST(AffineTaylor, SinCosAndTheReciprocalCarryTheirQuadraticPartOnTheProductSymb
       }
     }
   }
+  // Arguments with a wide error radius of their own: the cross term (2 L + R) R of X^2 is then
+  // a large part of the bound, and the samples at R's ends test it. The second-order form must
+  // still be the one taken (narrower), or this would test the first-order one.
+  const auto without = function_radii(false, 0.1, 0.06), with = function_radii(true, 0.1, 0.06);
+  std::printf(
+      "[figure] spread 0.10, argument radius 0.006: %.3g %.3g %.3g without, %.3g %.3g %.3g with\n",
+      without[0], without[1], without[2], with[0], with[1], with[2]);
+  for (int i = 0; i < 3; ++i) EXPECT_LT(with[i], without[i]) << "function " << i;
 }
 
 }  // namespace
