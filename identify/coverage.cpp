@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <utility>
 
@@ -142,12 +143,14 @@ bool contract(const PolytopeHull* set, std::size_t np, Piece& piece) {
 /// initial state) is cut into pieces (they cover it, or with `set` its part of the set) until
 /// every piece reaches `last`, there are `max_pieces`, or `max_seconds` have passed since
 /// `start`. Each round cuts the pieces that stopped first (as many as there are workers for
-/// their halves) and runs the halves in parallel.
+/// their halves) and runs the halves in parallel. `round` (may be empty) gets the pieces and the
+/// sample the shortest has reached after each round.
 template <class Integrators>
 std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t np, int state,
                         int first, int last, const std::vector<Interval>& whole, int max_pieces,
                         bool cut_by_share, const PolytopeHull* set,
-                        std::chrono::steady_clock::time_point start, double max_seconds) {
+                        std::chrono::steady_clock::time_point start, double max_seconds,
+                        const std::function<void(int, int)>& round = {}) {
   std::vector<Piece> pieces(1);
   pieces[0].p = whole;
   pieces[0].reached = first;
@@ -160,8 +163,12 @@ std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t
     });
     pending.clear();
     std::vector<std::size_t> stopped;
-    for (std::size_t k = 0; k < pieces.size(); ++k)
+    int shortest = last;
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
       if (pieces[k].reached < last) stopped.push_back(k);
+      shortest = std::min(shortest, pieces[k].reached);
+    }
+    if (round) round(static_cast<int>(pieces.size()), shortest);
     std::stable_sort(stopped.begin(), stopped.end(), [&](std::size_t a, std::size_t b) {
       return pieces[a].reached < pieces[b].reached;
     });
@@ -223,8 +230,16 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       [&] { return std::make_unique<ValidatedIntegrator>(*problem.model, o.integrator); });
   const std::size_t np = params.size();
   std::vector<CoverageResult> results;
+  std::mutex progress_lock;
   for (const OeSeries& s : problem.series) {
     const auto start = std::chrono::steady_clock::now();
+    CoverageProgress at;
+    at.series = results.size();
+    at.t_end = s.t.back();
+    auto report = [&] {  // under progress_lock where workers call it
+      at.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      o.progress(at);
+    };
     CoverageResult r;
     r.source = s.source;
     r.horizon = o.horizon;
@@ -335,6 +350,7 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           windows.emplace_back(first, last_of(first));
       }
       std::vector<std::vector<Piece>> pavings(windows.size());
+      at.restarts = static_cast<int>(windows.size());
       tbb::parallel_for(std::size_t{0}, windows.size(), [&](std::size_t w) {
         const auto [first, last] = windows[w];
         std::vector<Interval> box(params);
@@ -343,6 +359,11 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
         pavings[w] =
             pave(integrators, s, np, state, first, last, box, o.horizon_pieces, o.cut_by_share,
                  o.parameter_set, start, std::numeric_limits<double>::infinity());
+        if (o.progress) {
+          const std::lock_guard<std::mutex> hold(progress_lock);
+          ++at.restarts_done;
+          report();
+        }
       });
       r.samples = expected;
       for (std::size_t w = 0; w < windows.size(); ++w) {
@@ -361,9 +382,17 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       const auto& y0 = s.states[static_cast<std::size_t>(first)];
       whole.insert(whole.end(), y0.begin(), y0.end());
       r.t_start = s.t[static_cast<std::size_t>(first)];
+      std::function<void(int, int)> round;
+      if (o.progress) {
+        round = [&](int count, int shortest) {
+          at.pieces = count;
+          at.t_reached = s.t[static_cast<std::size_t>(shortest)];
+          report();
+        };
+      }
       const std::vector<Piece> pieces =
           pave(integrators, s, np, state, first, n - 1, whole, o.max_pieces, o.cut_by_share,
-               o.parameter_set, start, o.max_seconds);
+               o.parameter_set, start, o.max_seconds, round);
       r.pieces = static_cast<int>(pieces.size());
       for (const Piece& piece : pieces)
         r.piece_params.emplace_back(piece.p.begin(), piece.p.begin() + static_cast<long>(np));

@@ -15,6 +15,7 @@
 // seconds, or every restart_every seconds (the premise of the NMPC), each cut into pieces the
 // same way where it stops short.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,18 @@
 #include "model/validated_integrator.h"
 
 namespace vnmpc {
+
+/// Where a coverage() run has got (CoverageOptions::progress).
+struct CoverageProgress {
+  std::size_t series = 0;  ///< the series being run (an index into OeProblem::series)
+  /// Paper mode: the pieces so far, and the time the pieces' joint tube has reached (its
+  /// shortest piece's) of the series' end time.
+  int pieces = 0;
+  double t_reached = 0.0, t_end = 0.0;
+  /// Horizon mode: the restarts finished, of all of the series' restarts.
+  int restarts_done = 0, restarts = 0;
+  double seconds = 0.0;  ///< since this series started
+};
 
 struct CoverageOptions {
   /// 0: paper mode (one tube); otherwise the restart period and length (s).
@@ -70,6 +83,10 @@ struct CoverageOptions {
   /// one (the QUBE's voltage model).
   bool storage_bound = true;
   ValidatedIntegratorOptions integrator = default_integrator();
+  /// If set, called after each round of cuts (paper mode) and each finished restart (horizon
+  /// mode): one call at a time, but possibly from a worker thread. For progress lines; a long
+  /// paper-mode run (hundreds of pieces) takes hours.
+  std::function<void(const CoverageProgress&)> progress;
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
   /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of
   /// its own (always, here), and the least significant symbol folded first: a box of 1 % of the

@@ -1,6 +1,9 @@
 // vnmpc coverage: Table 2 rows (SPEC §5), coverage of recordings by the validated tubes of an
 // identified model.
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -83,7 +86,30 @@ int run_coverage(const CoverageCliOptions& o) {
                                   : pendulum_oe_problem_from_start({&recs[r]}, y0, error, vary);
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
+    // Progress: on a terminal one line rewritten in place; in a log a line every 30 s.
+    const bool tty = isatty(2) != 0;
+    bool shown = false;
+    auto last_line = std::chrono::steady_clock::now();
+    copt.progress = [&](const CoverageProgress& p) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!tty && now - last_line < std::chrono::seconds(30)) return;
+      last_line = now;
+      const std::string line =
+          "coverage: " + recs[r].source + ": " +
+          (o.horizon > 0
+               ? std::to_string(p.restarts_done) + " of " + std::to_string(p.restarts) + " restarts"
+               : std::to_string(p.pieces) + " piece(s), tube to " + reports::fmt(p.t_reached, 4) +
+                     " of " + reports::fmt(p.t_end, 4) + " s") +
+          ", " + reports::fmt(p.seconds, 3) + " s";
+      if (tty) {
+        status_inline(line);
+        shown = true;
+      } else {
+        status(line);
+      }
+    };
     const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
+    if (shown) status_inline_end();
     for (const auto& c : res) {
       if (copt.observer && !c.observer_stop.empty())
         status("coverage: " + recs[r].source + ": the observer stopped (" + c.observer_stop +

@@ -241,7 +241,14 @@ TEST(Coverage, HorizonPiecesReachFurtherAndHoldEverySampledTrajectory) {
   o.horizon_pieces = 1;
   const CoverageResult one = coverage(problem, box, o).front();
   o.horizon_pieces = 4;
+  std::vector<int> done;  // restarts finished, as reported (from the workers, one at a time)
+  o.progress = [&](const CoverageProgress& p) {
+    EXPECT_EQ(p.restarts, one.restarts);
+    done.push_back(p.restarts_done);
+  };
   const CoverageResult four = coverage(problem, box, o).front();
+  ASSERT_EQ(static_cast<int>(done.size()), four.restarts);
+  for (std::size_t k = 0; k < done.size(); ++k) EXPECT_EQ(done[k], static_cast<int>(k) + 1);
   std::printf(
       "[coverage] scenario c, horizon 0.16 s, box of the paper's widths: %ld of %ld samples "
       "reached (%d of %d restarts cut short, %.1f s), with 4 pieces %ld (%d cut short, %.1f s)\n",
@@ -292,7 +299,20 @@ TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthI
   // Fewer symbols than coverage's default, to keep the test short (the reach is much the same).
   o.integrator.max_input_symbols = 16;
   o.integrator.remainder_symbol_steps = 8;
+  std::vector<CoverageProgress> rounds;
+  o.progress = [&](const CoverageProgress& p) { rounds.push_back(p); };
   const CoverageResult share = coverage(problem, box, o).front();
+  // The progress reports: a round at a time, never losing ground, the last one the result's.
+  ASSERT_FALSE(rounds.empty());
+  for (std::size_t k = 1; k < rounds.size(); ++k) {
+    EXPECT_GE(rounds[k].pieces, rounds[k - 1].pieces);
+    EXPECT_GE(rounds[k].t_reached, rounds[k - 1].t_reached);
+    EXPECT_GE(rounds[k].seconds, rounds[k - 1].seconds);
+  }
+  EXPECT_EQ(rounds.back().pieces, share.pieces);
+  EXPECT_EQ(rounds.back().t_reached, share.t_reached);
+  EXPECT_EQ(rounds.back().t_end, share.t_end);
+  o.progress = nullptr;
   o.cut_by_share = false;
   const CoverageResult widest = coverage(problem, box, o).front();
   std::printf(
