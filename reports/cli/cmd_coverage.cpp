@@ -100,7 +100,7 @@ int run_coverage(const CoverageCliOptions& o) {
                ? std::to_string(p.restarts_done) + " of " + std::to_string(p.restarts) + " restarts"
                : std::to_string(p.pieces) + " piece(s), tube to " + reports::fmt(p.t_reached, 4) +
                      " of " + reports::fmt(p.t_end, 4) + " s") +
-          ", " + reports::fmt(p.seconds, 3) + " s";
+          ", " + std::to_string(std::lround(p.seconds)) + " s";
       if (tty) {
         status_inline(line);
         shown = true;
