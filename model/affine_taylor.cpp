@@ -130,21 +130,29 @@ void convolve(const double* xc, const double* xl, const double* xr, const double
   *z.r = std::max(succ_bound(upper - cut), 0.0);
 }
 
-double radius_of(const double* l, double r, int n) {
-  double s = r;
-  for (int j = 0; j < n; ++j) s += std::fabs(l[j]);
-  return inflate(s, n + 1.0);
+// sum_s |v_s|, in round-to-nearest. Four independent partial sums, so that the additions
+// pipeline: each term takes at most n roundings on its way (any order of the sum does).
+double abs_sum(const double* v, int n) {
+  double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+  int s = 0;
+  for (; s + 4 <= n; s += 4) {
+    a0 += std::fabs(v[s]);
+    a1 += std::fabs(v[s + 1]);
+    a2 += std::fabs(v[s + 2]);
+    a3 += std::fabs(v[s + 3]);
+  }
+  for (; s < n; ++s) a0 += std::fabs(v[s]);
+  return (a0 + a1) + (a2 + a3);
 }
+
+double radius_of(const double* l, double r, int n) { return inflate(r + abs_sum(l, n), n + 1.0); }
 
 // z = x * w for an interval w: xc wm + X wm + (x - ... ) with |w - wm| <= wr.
 void scale(const AffineView& x, double xrad, const Interval& w, Form z, int n) {
   const double wm = w.mid(), wr = w.rad();
   *z.c = *x.c * wm;
-  double mag = std::fabs(*z.c);
-  for (int s = 0; s < n; ++s) {
-    z.l[s] = x.l[s] * wm;
-    mag += std::fabs(z.l[s]);
-  }
+  for (int s = 0; s < n; ++s) z.l[s] = x.l[s] * wm;
+  const double mag = std::fabs(*z.c) + abs_sum(z.l, n);
   *z.r = inflate(*x.r * std::fabs(wm) + (std::fabs(*x.c) + xrad) * wr + mag * (2.0 * kU),
                  static_cast<double>(n) + 8.0);
 }
@@ -152,11 +160,8 @@ void scale(const AffineView& x, double xrad, const Interval& w, Form z, int n) {
 // z = x + sign * y.
 void add_forms(const AffineView& x, const AffineView& y, double sign, Form z, int n) {
   *z.c = *x.c + sign * *y.c;
-  double mag = std::fabs(*z.c);
-  for (int s = 0; s < n; ++s) {
-    z.l[s] = x.l[s] + sign * y.l[s];
-    mag += std::fabs(z.l[s]);
-  }
+  for (int s = 0; s < n; ++s) z.l[s] = x.l[s] + sign * y.l[s];
+  const double mag = std::fabs(*z.c) + abs_sum(z.l, n);
   *z.r = inflate(*x.r + *y.r + mag * (2.0 * kU), static_cast<double>(n) + 6.0);
 }
 
@@ -167,12 +172,8 @@ void add_forms(const AffineView& x, const AffineView& y, double sign, Form z, in
 void linearised(const AffineView& x, const Interval& f0, const Interval& f1, const Interval& rem,
                 const Interval& whole, Form z, int n) {
   const double dm = f1.mid();
-  double lin_abs = 0.0, mag = 0.0;
-  for (int s = 0; s < n; ++s) {
-    z.l[s] = x.l[s] * dm;
-    lin_abs += std::fabs(x.l[s]);
-    mag += std::fabs(z.l[s]);
-  }
+  for (int s = 0; s < n; ++s) z.l[s] = x.l[s] * dm;
+  const double lin_abs = abs_sum(x.l, n), mag = abs_sum(z.l, n);
   const Interval constant = f0 + rem;
   *z.c = constant.mid();
   double e = constant.rad();
@@ -202,13 +203,14 @@ void linearised(const AffineView& x, const Interval& f0, const Interval& f1, con
 bool quadratic(const AffineView& x, double xrad, const Interval& f0, const Interval& f1,
                const Interval& f2, double e3, const SymbolPair* pairs, int n_pairs, double than,
                Form z, int n) {
-  double lmag = 0.0, dsum = 0.0;
-  for (int s = 0; s < n; ++s) {
-    lmag += std::fabs(x.l[s]);
-    dsum += x.l[s] * x.l[s];
-  }
-  double pabs = 0.0;  // sum over the paired of 2 |l_s l_t|
-  for (int q = 0; q < n_pairs; ++q) pabs += std::fabs(2.0 * x.l[pairs[q].s] * x.l[pairs[q].t]);
+  // Sums in four partial sums each (they pipeline; no term takes more roundings than in order).
+  const double lmag = abs_sum(x.l, n);
+  double d4[4] = {0.0, 0.0, 0.0, 0.0}, p4[4] = {0.0, 0.0, 0.0, 0.0};
+  for (int s = 0; s < n; ++s) d4[s & 3] += x.l[s] * x.l[s];
+  const double dsum = (d4[0] + d4[1]) + (d4[2] + d4[3]);
+  for (int q = 0; q < n_pairs; ++q)  // sum over the paired of 2 |l_s l_t|
+    p4[q & 3] += std::fabs(2.0 * x.l[pairs[q].s] * x.l[pairs[q].t]);
+  const double pabs = (p4[0] + p4[1]) + (p4[2] + p4[3]);
   const double lmag_up = inflate(lmag, n + 1.0);
   const double d_lo = dsum * (1.0 - (n + 4.0) * kU), d_up = inflate(dsum, 2.0 * n + 2.0);
   const double p_lo = pabs * (1.0 - (n_pairs + 4.0) * kU), p_up = inflate(pabs, n_pairs + 2.0);
@@ -222,8 +224,7 @@ bool quadratic(const AffineView& x, double xrad, const Interval& f0, const Inter
   const double m1 = f1.mid(), m2 = f2.mid();
   // The error radius first, so that nothing is written when the result would be worse. The
   // coefficients below have at most four roundings each (8 kU of their magnitude covers them).
-  double mag = std::fabs(m2) * p_up + std::fabs(constant.mid());
-  for (int s = 0; s < n; ++s) mag += std::fabs(m1 * x.l[s]);
+  const double mag = std::fabs(m2) * p_up + std::fabs(constant.mid()) + std::fabs(m1) * lmag_up;
   const double e = inflate(constant.rad() + f1.rad() * lmag_up + f1.mag() * r + f2.rad() * p_up +
                                f2.mag() * q_bound + e3 * rad3 + mag * (8.0 * kU),
                            2.0 * n + 16.0);
