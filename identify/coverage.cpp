@@ -145,17 +145,24 @@ bool contract(const PolytopeHull* set, std::size_t np, Piece& piece) {
 /// `start`. Each round cuts the pieces that stopped first (as many as there are workers for
 /// their halves) and runs the halves in parallel. `round` (may be empty) gets the pieces and the
 /// sample the shortest has reached after each round.
+/// `resume` (may be null): start from these pieces, already run (checked by the caller);
+/// `checkpoint` (may be empty) gets the pieces after each round and when the paving ends.
 template <class Integrators>
-std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t np, int state,
-                        int first, int last, const std::vector<Interval>& whole, int max_pieces,
-                        bool cut_by_share, const PolytopeHull* set,
-                        std::chrono::steady_clock::time_point start, double max_seconds,
-                        const std::function<void(int, int)>& round = {}) {
+std::vector<Piece> pave(
+    Integrators& integrators, const OeSeries& s, std::size_t np, int state, int first, int last,
+    const std::vector<Interval>& whole, int max_pieces, bool cut_by_share, const PolytopeHull* set,
+    std::chrono::steady_clock::time_point start, double max_seconds,
+    const std::function<void(int, int)>& round = {}, const std::vector<Piece>* resume = nullptr,
+    const std::function<void(const std::vector<Piece>&, bool)>& checkpoint = {}) {
   std::vector<Piece> pieces(1);
   pieces[0].p = whole;
   pieces[0].reached = first;
   pieces[0].tube.assign(static_cast<std::size_t>(last - first + 1), Interval::empty());
   std::vector<std::size_t> pending{0};
+  if (resume != nullptr) {
+    pieces = *resume;
+    pending.clear();
+  }
   const int workers = std::max(1, tbb::this_task_arena::max_concurrency());
   while (true) {
     tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t k) {
@@ -169,6 +176,7 @@ std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t
       shortest = std::min(shortest, pieces[k].reached);
     }
     if (round) round(static_cast<int>(pieces.size()), shortest);
+    if (checkpoint) checkpoint(pieces, false);
     std::stable_sort(stopped.begin(), stopped.end(), [&](std::size_t a, std::size_t b) {
       return pieces[a].reached < pieces[b].reached;
     });
@@ -202,7 +210,46 @@ std::vector<Piece> pave(Integrators& integrators, const OeSeries& s, std::size_t
     }
     if (pending.empty()) break;
   }
+  if (checkpoint) checkpoint(pieces, true);
   return pieces;
+}
+
+/// The internal pieces from a checkpoint's, checked against this run's box and window.
+std::vector<Piece> resumed_pieces(const PavingState& state, const std::vector<Interval>& whole,
+                                  int first, int last) {
+  auto same = [](const Interval& a, const Interval& b) {
+    return (a.is_empty() && b.is_empty()) || (a.lo() == b.lo() && a.hi() == b.hi());
+  };
+  bool box = state.whole.size() == whole.size();
+  for (std::size_t k = 0; box && k < whole.size(); ++k) box = same(state.whole[k], whole[k]);
+  if (!box)
+    throw std::invalid_argument(
+        "the paving to resume was made for another box (parameters, constraints or initial "
+        "state differ): its pieces do not cover this one");
+  if (state.first != first || state.last != last)
+    throw std::invalid_argument("the paving to resume was made for samples " +
+                                std::to_string(state.first) + " to " + std::to_string(state.last) +
+                                " of its recording, this one runs " + std::to_string(first) +
+                                " to " + std::to_string(last));
+  if (state.pieces.empty()) throw std::invalid_argument("the paving to resume has no pieces");
+  std::vector<Piece> out;
+  for (std::size_t k = 0; k < state.pieces.size(); ++k) {
+    const PavingPiece& q = state.pieces[k];
+    bool inside = q.box.size() == whole.size() && q.share.size() == whole.size();
+    for (std::size_t j = 0; inside && j < whole.size(); ++j)
+      inside = !q.box[j].is_empty() && q.box[j].subset(whole[j]);
+    if (!inside || q.reached < first || q.reached > last ||
+        q.tube.size() != static_cast<std::size_t>(last - first + 1))
+      throw std::invalid_argument("the paving to resume: piece " + std::to_string(k + 1) +
+                                  " does not fit its box and window");
+    Piece piece;
+    piece.p = q.box;
+    piece.reached = q.reached;
+    piece.tube = q.tube;
+    piece.share = q.share;
+    out.push_back(std::move(piece));
+  }
+  return out;
 }
 
 }  // namespace
@@ -390,9 +437,28 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           report();
         };
       }
+      std::vector<Piece> resumed;
+      if (o.resume != nullptr) {
+        if (problem.series.size() != 1)
+          throw std::invalid_argument("a paving can be resumed for one recording at a time");
+        resumed = resumed_pieces(*o.resume, whole, first, n - 1);
+      }
+      std::function<void(const std::vector<Piece>&, bool)> keep;
+      if (o.checkpoint) {
+        keep = [&](const std::vector<Piece>& pieces, bool done) {
+          PavingState st;
+          st.whole = whole;
+          st.first = first;
+          st.last = n - 1;
+          for (const Piece& piece : pieces)
+            st.pieces.push_back({piece.p, piece.reached, piece.tube, piece.share});
+          o.checkpoint(st, done);
+        };
+      }
       const std::vector<Piece> pieces =
           pave(integrators, s, np, state, first, n - 1, whole, o.max_pieces, o.cut_by_share,
-               o.parameter_set, start, o.max_seconds, round);
+               o.parameter_set, start, o.max_seconds, round,
+               o.resume != nullptr ? &resumed : nullptr, keep);
       r.pieces = static_cast<int>(pieces.size());
       for (const Piece& piece : pieces)
         r.piece_params.emplace_back(piece.p.begin(), piece.p.begin() + static_cast<long>(np));

@@ -37,6 +37,24 @@ struct CoverageProgress {
   double seconds = 0.0;  ///< since this series started
 };
 
+/// A paper-mode paving as far as it has got (CoverageOptions::checkpoint and resume): the box
+/// that was cut (the parameters, then the initial state), the window of samples, and the pieces.
+/// Each piece is its box, the last sample its tube reached, that tube's box of the counted
+/// component at each sample of the window (index 0 = `first`; empty beyond `reached`), and each
+/// component's share of the piece's width where its tube stopped (what the next cut follows).
+/// That is all a paving needs to go on exactly as if it had not stopped.
+struct PavingPiece {
+  std::vector<Interval> box;
+  int reached = 0;
+  std::vector<Interval> tube;
+  std::vector<double> share;
+};
+struct PavingState {
+  std::vector<Interval> whole;
+  int first = 0, last = 0;
+  std::vector<PavingPiece> pieces;
+};
+
 struct CoverageOptions {
   /// 0: paper mode (one tube); otherwise the restart period and length (s).
   double horizon = 0.0;
@@ -87,6 +105,15 @@ struct CoverageOptions {
   /// mode): one call at a time, but possibly from a worker thread. For progress lines; a long
   /// paper-mode run (hundreds of pieces) takes hours.
   std::function<void(const CoverageProgress&)> progress;
+  /// Paper mode: if set, called with the paving after each round of cuts (`done` false) and
+  /// once when it ends (`done` true), from the calling thread. For a checkpoint file that a
+  /// later run resumes (an hour's paving need not start again to go further).
+  std::function<void(const PavingState&, bool done)> checkpoint;
+  /// Paper mode, a problem of one series: go on with this paving (from a checkpoint) instead of
+  /// starting from the whole box; its limits are this run's (max_pieces, max_seconds from now).
+  /// It must be a paving of this run's box and window, or coverage() throws
+  /// std::invalid_argument: its pieces cover that box, so the joint tube is sound only for it.
+  const PavingState* resume = nullptr;
   /// The output-error integrator with 64 steps' worth of remainder symbols and 64 input symbols
   /// (one per sample period, the recorded input's uncertainty), the initial state as symbols of
   /// its own (always, here), and the least significant symbol folded first: a box of 1 % of the

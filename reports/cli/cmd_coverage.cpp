@@ -5,10 +5,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -38,8 +42,163 @@ struct CoverageCliOptions {
   std::string y0;
   bool varying_model_error = false;
   bool constraints = true;
+  std::string checkpoint;
+  std::string resume;
   CoverageOptions coverage;
 };
+
+// --- Paving checkpoints (--checkpoint, --resume) -------------------------------------------
+// JSON: {"format": "vnmpc-paving", "version": 1, "fingerprint": F, "whole": [[lo, hi], ...],
+// "first": i, "last": j, "pieces": [{"box": [[lo, hi], ...], "reached": k, "share": [...],
+// "tube": [[lo, hi], ...]}], "checksum": C}, the tube from sample `first` to `reached` (empty
+// after it). Doubles are written so that they read back to the same bits. F hashes the inputs
+// the box comes from, C the pieces as written.
+
+constexpr const char* kPavingFormat = "vnmpc-paving";
+
+// FNV-1a, 64 bits: what the pieces must be a paving of (the inputs that set the box and the
+// model), so that a checkpoint is not resumed for another recording or parameter set.
+std::uint64_t fnv1a(std::string_view data, std::uint64_t h = 1469598103934665603ull) {
+  for (const unsigned char c : data) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string hex(std::uint64_t h) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+  return text;
+}
+
+std::string paving_fingerprint(const CoverageCliOptions& o, const std::string& recording) {
+  std::uint64_t h = fnv1a(o.params == "paper" ? std::string("paper") : file_bytes(o.params));
+  h = fnv1a(file_bytes(recording), h);
+  std::ostringstream settings;
+  settings << o.format << '|' << o.encoder_cpr << '|' << o.model_error << '|' << o.y0 << '|'
+           << o.constraints << '|' << o.varying_model_error << '|' << o.coverage.counted;
+  h = fnv1a(settings.str(), h);
+  return hex(h);
+}
+
+nlohmann::json interval_json(const Interval& x) { return nlohmann::json::array({x.lo(), x.hi()}); }
+
+std::string paving_json(const PavingState& st, const std::string& fingerprint) {
+  nlohmann::json j = {{"format", kPavingFormat},
+                      {"version", 1},
+                      {"fingerprint", fingerprint},
+                      {"first", st.first},
+                      {"last", st.last},
+                      {"whole", nlohmann::json::array()},
+                      {"pieces", nlohmann::json::array()}};
+  for (const Interval& x : st.whole) j["whole"].push_back(interval_json(x));
+  for (const PavingPiece& q : st.pieces) {
+    nlohmann::json piece = {{"box", nlohmann::json::array()},
+                            {"reached", q.reached},
+                            {"share", q.share},
+                            {"tube", nlohmann::json::array()}};
+    for (const Interval& x : q.box) piece["box"].push_back(interval_json(x));
+    for (int i = st.first; i <= q.reached; ++i) {
+      const Interval& x = q.tube[static_cast<std::size_t>(i - st.first)];
+      piece["tube"].push_back(x.is_empty() ? nlohmann::json(nullptr) : interval_json(x));
+    }
+    j["pieces"].push_back(std::move(piece));
+  }
+  // A paving with a piece missing would not cover the box: the pieces' checksum catches a file
+  // changed after it was written.
+  j["checksum"] = hex(fnv1a(j["pieces"].dump()));
+  return j.dump() + "\n";
+}
+
+PavingState read_paving(const std::string& path, const std::string& fingerprint) {
+  const std::string text = file_bytes(path);
+  if (text.empty() && !std::ifstream(path)) throw UsageError(path + ": cannot read the paving");
+  auto where = [&](std::size_t offset) {
+    int line = 1, column = 1;
+    for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        column = 1;
+      } else {
+        ++column;
+      }
+    }
+    return path + ":" + std::to_string(line) + ":" + std::to_string(column) + ": ";
+  };
+  auto at_key = [&](const std::string& key) {
+    const std::size_t k = text.find("\"" + key + "\"");
+    return where(k == std::string::npos ? 0 : k);
+  };
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw UsageError(where(e.byte == 0 ? 0 : e.byte - 1) + "not valid JSON");
+  }
+  if (!j.is_object() || j.value("format", std::string()) != kPavingFormat)
+    throw UsageError(where(0) + "not a paving checkpoint (expected \"format\": \"" + kPavingFormat +
+                     "\", as --checkpoint writes)");
+  if (!j.contains("version") || j["version"] != 1)
+    throw UsageError(at_key("version") + "expected version 1 of the paving format");
+  if (j.value("fingerprint", std::string()) != fingerprint)
+    throw UsageError(at_key("fingerprint") +
+                     "this paving was made for another recording, parameter file or setting "
+                     "(--params, --y0, --model-error, --constraints, --format, --encoder-cpr): "
+                     "resume it with the same ones");
+  if (!j.contains("pieces") || j.value("checksum", std::string()) != hex(fnv1a(j["pieces"].dump())))
+    throw UsageError(
+        at_key("checksum") +
+        "the pieces do not match their checksum: the file was changed after "
+        "--checkpoint wrote it (a paving with a piece missing would not cover the box)");
+  auto interval = [&](const nlohmann::json& x, const std::string& key) {
+    if (!x.is_array() || x.size() != 2 || !x[0].is_number() || !x[1].is_number() ||
+        !(x[0].get<double>() <= x[1].get<double>()))
+      throw UsageError(at_key(key) + "expected intervals [lo, hi] with lo <= hi");
+    return Interval(x[0].get<double>(), x[1].get<double>());
+  };
+  PavingState st;
+  if (!j.contains("first") || !j["first"].is_number_integer() || !j.contains("last") ||
+      !j["last"].is_number_integer())
+    throw UsageError(where(0) + "expected the sample window \"first\" and \"last\"");
+  st.first = j["first"].get<int>();
+  st.last = j["last"].get<int>();
+  if (!j.contains("whole") || !j["whole"].is_array())
+    throw UsageError(where(0) + "expected the box that was cut, \"whole\"");
+  for (const auto& x : j["whole"]) st.whole.push_back(interval(x, "whole"));
+  if (!j.contains("pieces") || !j["pieces"].is_array() || j["pieces"].empty())
+    throw UsageError(at_key("pieces") + "expected a non-empty array of pieces");
+  const std::size_t window =
+      st.last >= st.first ? static_cast<std::size_t>(st.last - st.first + 1) : 0;
+  for (const auto& q : j["pieces"]) {
+    if (!q.is_object() || !q.contains("box") || !q["box"].is_array() || !q.contains("reached") ||
+        !q["reached"].is_number_integer() || !q.contains("share") || !q["share"].is_array() ||
+        !q.contains("tube") || !q["tube"].is_array())
+      throw UsageError(at_key("pieces") +
+                       "expected pieces with \"box\", \"reached\", \"share\" and \"tube\"");
+    PavingPiece piece;
+    for (const auto& x : q["box"]) piece.box.push_back(interval(x, "box"));
+    piece.reached = q["reached"].get<int>();
+    for (const auto& v : q["share"]) {
+      if (!v.is_number()) throw UsageError(at_key("share") + "expected numbers");
+      piece.share.push_back(v.get<double>());
+    }
+    if (q["tube"].size() > window)
+      throw UsageError(at_key("tube") + "a piece's tube is longer than the sample window");
+    for (const auto& x : q["tube"])
+      piece.tube.push_back(x.is_null() ? Interval::empty() : interval(x, "tube"));
+    piece.tube.resize(window, Interval::empty());
+    st.pieces.push_back(std::move(piece));
+  }
+  return st;
+}
 
 int run_coverage(const CoverageCliOptions& o) {
   FurutaPendulum model;
@@ -65,6 +224,30 @@ int run_coverage(const CoverageCliOptions& o) {
     y0 = parse_box(o.y0, 4, "--y0");
     // Horizon mode from a known start: the restarts start from a guaranteed observer's boxes.
     copt.observer = o.horizon > 0.0;
+  }
+  // Checkpoints: one recording, one tube; never over a file the user gave.
+  PavingState resumed;
+  std::string fingerprint;
+  if (!o.checkpoint.empty() || !o.resume.empty()) {
+    if (o.horizon > 0.0)
+      throw UsageError("--checkpoint and --resume are for the one tube (no --horizon)");
+    if (o.recordings.size() != 1)
+      throw UsageError("--checkpoint and --resume take one recording at a time");
+    fingerprint = paving_fingerprint(o, o.recordings.front());
+    std::vector<std::filesystem::path> given(o.recordings.begin(), o.recordings.end());
+    given.push_back(o.params);
+    if (!o.resume.empty()) given.push_back(o.resume);
+    for (const auto& g : given) {
+      std::error_code ec;
+      if (!o.checkpoint.empty() && std::filesystem::exists(o.checkpoint) &&
+          std::filesystem::equivalent(o.checkpoint, g, ec))
+        throw UsageError("--checkpoint " + o.checkpoint +
+                         ": that is a file given to this run; write the paving elsewhere");
+    }
+    if (!o.resume.empty()) {
+      resumed = read_paving(o.resume, fingerprint);
+      copt.resume = &resumed;
+    }
   }
   std::vector<Recording> recs;
   std::vector<DerivativeEstimate> ests;
@@ -108,6 +291,17 @@ int run_coverage(const CoverageCliOptions& o) {
         status(line);
       }
     };
+    // The checkpoint: at the end, and after a round at most once a minute (a long paving's
+    // file holds every piece's tube).
+    auto last_write = std::chrono::steady_clock::now();
+    if (!o.checkpoint.empty()) {
+      copt.checkpoint = [&](const PavingState& st, bool done) {
+        const auto now = std::chrono::steady_clock::now();
+        if (!done && now - last_write < std::chrono::seconds(60)) return;
+        last_write = now;
+        reports::write_file_atomically(o.checkpoint, paving_json(st, fingerprint));
+      };
+    }
     const std::vector<CoverageResult> res = coverage(problem, params.values, copt);
     if (shown) status_inline_end();
     for (const auto& c : res) {
@@ -249,6 +443,15 @@ Subcommand add_coverage(CLI::App& root) {
                   "One tube: no more cuts after this many seconds per recording (the halves of the "
                   "last cuts still run)")
       ->capture_default_str();
+  app->add_option("--checkpoint", o->checkpoint,
+                  "One tube, one recording: write the paving to this file (JSON) when it ends and "
+                  "at most once a minute as it goes, for --resume")
+      ->check(CLI::NonexistentPath | CLI::ExistingFile);
+  app->add_option("--resume", o->resume,
+                  "One tube, one recording: go on with the paving in this file (from "
+                  "--checkpoint, made with the same recording, parameters and --y0) under this "
+                  "run's --max-pieces and --max-seconds")
+      ->check(CLI::ExistingFile);
   app->add_option("--horizon-pieces", o->coverage.horizon_pieces,
                   "Horizon mode: cut each restart's tube into at most this many pieces where it "
                   "stops short (1: one tube per restart)")

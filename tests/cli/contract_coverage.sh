@@ -37,3 +37,25 @@ for cut in share widest; do
   expect 0 "coverage cut $cut" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 2 --cut "$cut" --json
   grep -q '"coverage_percent": 100' "$tmp/out" && grep -q '"pieces": 2' "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --cut $cut"; sed 's/^/    /' "$tmp/out" | head -20; }
 done
+# A paving written to a checkpoint and resumed: the same as one run to 4 pieces.
+expect 0 "coverage checkpoint" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 2 --checkpoint "$tmp/paving.json" --json
+grep -q '"format":"vnmpc-paving"' "$tmp/paving.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --checkpoint wrote the paving"; }
+expect 0 "coverage resume" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 4 --resume "$tmp/paving.json" --json
+grep -v '"seconds"' "$tmp/out" >"$tmp/resumed.json"
+expect 0 "coverage straight to 4 pieces" -- "$vnmpc" -q coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 4 --json
+grep -v '"seconds"' "$tmp/out" | cmp -s - "$tmp/resumed.json" && grep -q '"pieces": 4' "$tmp/resumed.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --resume ends as one run"; diff "$tmp/resumed.json" <(grep -v '"seconds"' "$tmp/out") | head -10; }
+expect 2 "coverage resume for another y0" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8733,0 --max-pieces 4 --resume "$tmp/paving.json"
+expect_one_line "coverage resume for another y0"
+grep -q "paving.json:1:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --resume mismatch names file:line:col"; cat "$tmp/err"; }
+printf '{"format": "vnmpc-paving", "version": 1,\n "pieces": [' >"$tmp/broken.json"
+expect 2 "coverage resume of broken JSON" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --resume "$tmp/broken.json"
+expect_one_line "coverage resume of broken JSON"
+grep -q "broken.json:2:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --resume broken JSON names file:line:col"; cat "$tmp/err"; }
+expect 2 "coverage checkpoint over its own resume" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --resume "$tmp/paving.json" --checkpoint "$tmp/paving.json"
+expect_one_line "coverage checkpoint over its own resume"
+expect 2 "coverage checkpoint with horizon" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --horizon 0.16 --checkpoint "$tmp/h.json"
+expect_one_line "coverage checkpoint with horizon"
+sed 's/"reached":[0-9]*/"reached":0/' "$tmp/paving.json" >"$tmp/edited.json"
+expect 2 "coverage resume of an edited paving" -- "$vnmpc" coverage --params paper "$data/scenario_b.csv" --y0 0,0,0.8716:0.8732,0 --max-pieces 4 --resume "$tmp/edited.json"
+expect_one_line "coverage resume of an edited paving"
+grep -q "checksum" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --resume of an edited paving names its checksum"; cat "$tmp/err"; }

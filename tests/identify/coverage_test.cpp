@@ -333,6 +333,74 @@ TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthI
   EXPECT_EQ(escaped, 0);
 }
 
+bool same_bits(const Interval& a, const Interval& b) {
+  return (a.is_empty() && b.is_empty()) || (a.lo() == b.lo() && a.hi() == b.hi());
+}
+
+// A paving stopped at 3 pieces and resumed from its checkpoint to 6 ends exactly as one run to 6
+// (the same pieces, bit for bit, and the same counts); a checkpoint of another box or window is
+// refused.
+TEST(Coverage, APavingResumedFromItsCheckpointEndsAsOneRunThatDidNotStop) {
+  SyntheticRecording r = ideal_recording("a");
+  keep_first_seconds(r.recording, 0.4);
+  const OeProblem problem = from_rest(r);
+  const std::vector<Interval> box = paper_parameters().values;
+  CoverageOptions o;
+  o.integrator.max_input_symbols = 16;
+  o.integrator.remainder_symbol_steps = 8;
+  o.max_pieces = 6;
+  const CoverageResult straight = coverage(problem, box, o).front();
+  ASSERT_EQ(straight.pieces, 6);
+
+  PavingState saved;
+  int rounds = 0, ends = 0;
+  o.max_pieces = 3;
+  o.checkpoint = [&](const PavingState& st, bool done) {
+    saved = st;
+    ++(done ? ends : rounds);
+  };
+  const CoverageResult first = coverage(problem, box, o).front();
+  EXPECT_EQ(ends, 1);
+  EXPECT_GE(rounds, 2);
+  ASSERT_EQ(saved.pieces.size(), 3u);
+  EXPECT_EQ(first.pieces, 3);
+
+  o.checkpoint = nullptr;
+  o.max_pieces = 6;
+  o.resume = &saved;
+  const CoverageResult resumed = coverage(problem, box, o).front();
+  std::printf("[coverage] paving to 6 pieces in one run: %.3f s; 3 pieces then resumed: %.3f s\n",
+              straight.t_reached, resumed.t_reached);
+  EXPECT_EQ(resumed.pieces, straight.pieces);
+  EXPECT_EQ(resumed.t_reached, straight.t_reached);
+  EXPECT_EQ(resumed.n_t, straight.n_t);
+  EXPECT_EQ(resumed.n_q, straight.n_q);
+  ASSERT_EQ(resumed.piece_params.size(), straight.piece_params.size());
+  for (std::size_t k = 0; k < straight.piece_params.size(); ++k) {
+    for (std::size_t j = 0; j < box.size(); ++j)
+      EXPECT_TRUE(same_bits(resumed.piece_params[k][j], straight.piece_params[k][j]));
+  }
+  ASSERT_EQ(resumed.tube.size(), straight.tube.size());
+  int differ = 0;
+  for (std::size_t i = 0; i < straight.tube.size(); ++i)
+    differ += same_bits(resumed.tube[i], straight.tube[i]) ? 0 : 1;
+  EXPECT_EQ(differ, 0);
+
+  // Another box (one parameter wider): its pieces would not cover it.
+  std::vector<Interval> wider = box;
+  wider[0] = Interval(wider[0].lo() * 0.99, wider[0].hi());
+  EXPECT_THROW(coverage(problem, wider, o), std::invalid_argument);
+  // Another window (a shorter recording).
+  SyntheticRecording shorter = ideal_recording("a");
+  keep_first_seconds(shorter.recording, 0.3);
+  EXPECT_THROW(coverage(from_rest(shorter), box, o), std::invalid_argument);
+  // A piece outside the box.
+  PavingState bad = saved;
+  bad.pieces[1].box[2] = Interval(bad.whole[2].hi(), bad.whole[2].hi() * 2.0);
+  o.resume = &bad;
+  EXPECT_THROW(coverage(problem, box, o), std::invalid_argument);
+}
+
 // Whether p satisfies every row: inf([a].p + b) <= 0 <= sup([a].p + b), in floating point (for
 // sampling; the rows' own intervals are outward).
 bool satisfies(const std::vector<LinearConstraint>& rows, const std::vector<double>& p) {
