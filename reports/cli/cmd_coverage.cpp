@@ -143,17 +143,20 @@ PavingState read_paving(const std::string& path, const std::string& fingerprint)
   } catch (const nlohmann::json::parse_error& e) {
     throw UsageError(where(e.byte == 0 ? 0 : e.byte - 1) + "not valid JSON");
   }
-  if (!j.is_object() || j.value("format", std::string()) != kPavingFormat)
+  auto text_at = [&](const char* key) {
+    return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();
+  };
+  if (!j.is_object() || text_at("format") != kPavingFormat)
     throw UsageError(where(0) + "not a paving checkpoint (expected \"format\": \"" + kPavingFormat +
                      "\", as --checkpoint writes)");
   if (!j.contains("version") || j["version"] != 1)
     throw UsageError(at_key("version") + "expected version 1 of the paving format");
-  if (j.value("fingerprint", std::string()) != fingerprint)
+  if (text_at("fingerprint") != fingerprint)
     throw UsageError(at_key("fingerprint") +
                      "this paving was made for another recording, parameter file or setting "
                      "(--params, --y0, --model-error, --constraints, --format, --encoder-cpr): "
                      "resume it with the same ones");
-  if (!j.contains("pieces") || j.value("checksum", std::string()) != hex(fnv1a(j["pieces"].dump())))
+  if (!j.contains("pieces") || text_at("checksum") != hex(fnv1a(j["pieces"].dump())))
     throw UsageError(
         at_key("checksum") +
         "the pieces do not match their checksum: the file was changed after "
@@ -168,8 +171,14 @@ PavingState read_paving(const std::string& path, const std::string& fingerprint)
   if (!j.contains("first") || !j["first"].is_number_integer() || !j.contains("last") ||
       !j["last"].is_number_integer())
     throw UsageError(where(0) + "expected the sample window \"first\" and \"last\"");
-  st.first = j["first"].get<int>();
-  st.last = j["last"].get<int>();
+  auto index = [&](const nlohmann::json& x, const std::string& key) {
+    const long long v = x.get<long long>();
+    if (v < 0 || v > 1000000000)
+      throw UsageError(at_key(key) + "expected a sample index from 0 to 1e9");
+    return static_cast<int>(v);
+  };
+  st.first = index(j["first"], "first");
+  st.last = index(j["last"], "last");
   if (!j.contains("whole") || !j["whole"].is_array())
     throw UsageError(where(0) + "expected the box that was cut, \"whole\"");
   for (const auto& x : j["whole"]) st.whole.push_back(interval(x, "whole"));
@@ -185,7 +194,7 @@ PavingState read_paving(const std::string& path, const std::string& fingerprint)
                        "expected pieces with \"box\", \"reached\", \"share\" and \"tube\"");
     PavingPiece piece;
     for (const auto& x : q["box"]) piece.box.push_back(interval(x, "box"));
-    piece.reached = q["reached"].get<int>();
+    piece.reached = index(q["reached"], "reached");
     for (const auto& v : q["share"]) {
       if (!v.is_number()) throw UsageError(at_key("share") + "expected numbers");
       piece.share.push_back(v.get<double>());
@@ -293,7 +302,8 @@ int run_coverage(const CoverageCliOptions& o) {
     };
     // The checkpoint: at the end, and after a round at most once a minute (a long paving's
     // file holds every piece's tube).
-    auto last_write = std::chrono::steady_clock::now();
+    // (The first round writes at once, so that a path it cannot write fails within seconds.)
+    auto last_write = std::chrono::steady_clock::now() - std::chrono::hours(1);
     if (!o.checkpoint.empty()) {
       copt.checkpoint = [&](const PavingState& st, bool done) {
         const auto now = std::chrono::steady_clock::now();
