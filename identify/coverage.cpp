@@ -33,6 +33,8 @@ std::string CoverageOptions::validate() const {
   if (!(restart_every >= 0.0)) return "expected restart_every >= 0 s";
   if (restart_every > 0.0 && horizon <= 0.0) return "restart_every needs a horizon > 0 s";
   if (!(max_seconds > 0.0)) return "expected max_seconds > 0";
+  if (horizon > 0.0 && (checkpoint || resume != nullptr))
+    return "checkpoint and resume are for paper mode (no horizon)";
   if (auto why = integrator.validate(); !why.empty()) return "integrator: " + why;
   return {};
 }

@@ -105,9 +105,10 @@ struct CoverageOptions {
   /// mode): one call at a time, but possibly from a worker thread. For progress lines; a long
   /// paper-mode run (hundreds of pieces) takes hours.
   std::function<void(const CoverageProgress&)> progress;
-  /// Paper mode: if set, called with the paving after each round of cuts (`done` false) and
-  /// once when it ends (`done` true), from the calling thread. For a checkpoint file that a
-  /// later run resumes (an hour's paving need not start again to go further).
+  /// Paper mode (validate() refuses it with a horizon): if set, called with the paving after
+  /// each round of cuts (`done` false) and once when it ends (`done` true), from the calling
+  /// thread. For a checkpoint file that a later run resumes (an hour's paving need not start
+  /// again to go further).
   std::function<void(const PavingState&, bool done)> checkpoint;
   /// Paper mode, a problem of one series: go on with this paving (from a checkpoint) instead of
   /// starting from the whole box; its limits are this run's (max_pieces, max_seconds from now).

@@ -394,6 +394,11 @@ TEST(Coverage, APavingResumedFromItsCheckpointEndsAsOneRunThatDidNotStop) {
   SyntheticRecording shorter = ideal_recording("a");
   keep_first_seconds(shorter.recording, 0.3);
   EXPECT_THROW(coverage(from_rest(shorter), box, o), std::invalid_argument);
+  // Horizon mode has no paving to resume.
+  CoverageOptions horizon = o;
+  horizon.horizon = 0.16;
+  horizon.observer = true;  // (from rest: the restarts' boxes from the observer)
+  EXPECT_THROW(coverage(problem, box, horizon), std::invalid_argument);
   // A piece outside the box.
   PavingState bad = saved;
   bad.pieces[1].box[2] = Interval(bad.whole[2].hi(), bad.whole[2].hi() * 2.0);
