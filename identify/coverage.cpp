@@ -41,15 +41,11 @@ std::string CoverageOptions::validate() const {
 
 namespace {
 
-/// A piece of a paving: a parameter box and an initial-state box, its tube of the counted
-/// component over a window of samples (index 0 = the window's first sample), and each
-/// component's share of the set's width where the tube stopped.
-struct Piece {
-  std::vector<Interval> p;  // parameters, then the initial state
-  int reached = 0;          // the last sample reached (absolute index)
-  std::vector<Interval> tube;
-  std::vector<double> share;
-};
+/// A piece of a paving (identify/coverage.h, PavingPiece): a box of the parameters and the
+/// initial state, its tube of the counted component over a window of samples (index 0 = the
+/// window's first sample; `reached` is an absolute index), and each component's share of the
+/// set's width where the tube stopped.
+using Piece = PavingPiece;
 
 /// Runs a piece's tube from sample `first` to `last`. A half of a cut piece keeps its parent's tube
 /// up to where the parent stopped (sound: the half's solutions are among the parent's), so a piece
@@ -57,8 +53,8 @@ struct Piece {
 /// gets.
 void run_piece(ValidatedIntegrator& integ, const OeSeries& s, std::size_t np, int state, int first,
                int last, Piece& piece) {
-  const std::vector<Interval> params(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
-  const std::vector<Interval> y0(piece.p.begin() + static_cast<long>(np), piece.p.end());
+  const std::vector<Interval> params(piece.box.begin(), piece.box.begin() + static_cast<long>(np));
+  const std::vector<Interval> y0(piece.box.begin() + static_cast<long>(np), piece.box.end());
   SetState st = integ.initial(y0, params, s.t[static_cast<std::size_t>(first)], true);
   int reached = first;
   for (int i = first + 1; i <= last; ++i) {
@@ -74,7 +70,7 @@ void run_piece(ValidatedIntegrator& integ, const OeSeries& s, std::size_t np, in
   // Each component's share of the width of the set where the tube stopped: sum over states of
   // |sensitivity| x radius / the state's radius, over the component's symbol and half of each
   // product symbol it is a factor of.
-  piece.share.assign(piece.p.size(), 0.0);
+  piece.share.assign(piece.box.size(), 0.0);
   const std::size_t S = st.symbols.size(), nx = st.box.size();
   auto component = [&](std::size_t c) -> long {
     const int code = st.symbol_param[c];
@@ -115,13 +111,13 @@ std::size_t cut_component(const Piece& piece, const std::vector<Interval>& whole
   std::size_t j = whole.size();
   double best = 0.0;
   if (by_share) {
-    for (std::size_t k = 0; k < piece.p.size(); ++k)
-      if (piece.share[k] > best && piece.p[k].width() > 0.0) best = piece.share[k], j = k;
+    for (std::size_t k = 0; k < piece.box.size(); ++k)
+      if (piece.share[k] > best && piece.box[k].width() > 0.0) best = piece.share[k], j = k;
     if (j < whole.size()) return j;
   }
-  for (std::size_t k = 0; k < piece.p.size(); ++k) {
-    const double scale = k < np ? piece.p[k].mag() : std::max(1e-3, whole[k].width() * 8.0);
-    const double rel = piece.p[k].width() / std::max(1e-300, scale);
+  for (std::size_t k = 0; k < piece.box.size(); ++k) {
+    const double scale = k < np ? piece.box[k].mag() : std::max(1e-3, whole[k].width() * 8.0);
+    const double rel = piece.box[k].width() / std::max(1e-300, scale);
     if (rel > best) best = rel, j = k;
   }
   return best > 1e-9 ? j : whole.size();
@@ -131,12 +127,12 @@ std::size_t cut_component(const Piece& piece, const std::vector<Interval>& whole
 /// set: unchanged). False when the set's rows prove the piece holds none of its parameters.
 bool contract(const PolytopeHull* set, std::size_t np, Piece& piece) {
   if (set == nullptr) return true;
-  const ParamBox p(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
+  const ParamBox p(piece.box.begin(), piece.box.begin() + static_cast<long>(np));
   const ParamBox c = set->hull(p);
   if (c.size() != np || c[0].is_empty()) return false;
   for (std::size_t j = 0; j < np; ++j) {
-    piece.p[j] = intersect(piece.p[j], c[j]);
-    if (piece.p[j].is_empty()) return false;
+    piece.box[j] = intersect(piece.box[j], c[j]);
+    if (piece.box[j].is_empty()) return false;
   }
   return true;
 }
@@ -157,7 +153,7 @@ std::vector<Piece> pave(
     const std::function<void(int, int)>& round = {}, const std::vector<Piece>* resume = nullptr,
     const std::function<void(const std::vector<Piece>&, bool)>& checkpoint = {}) {
   std::vector<Piece> pieces(1);
-  pieces[0].p = whole;
+  pieces[0].box = whole;
   pieces[0].reached = first;
   pieces[0].tube.assign(static_cast<std::size_t>(last - first + 1), Interval::empty());
   std::vector<std::size_t> pending{0};
@@ -191,11 +187,11 @@ std::vector<Piece> pave(
       const std::size_t k = stopped[static_cast<std::size_t>(c)];
       const std::size_t j = cut_component(pieces[k], whole, np, cut_by_share);
       if (j == whole.size()) continue;  // a point: nothing to cut
-      auto [lo, hi] = pieces[k].p[j].bisect();
+      auto [lo, hi] = pieces[k].box[j].bisect();
       Piece a = pieces[k];  // both halves start from the parent's tube (see run_piece)
       Piece b = pieces[k];
-      a.p[j] = lo;
-      b.p[j] = hi;
+      a.box[j] = lo;
+      b.box[j] = hi;
       // A cut of a parameter: each half keeps only its part of the identified set. A half the
       // set's rows disprove holds no parameter of it and is dropped. (The pieces are hulls of
       // parts of a convex set, so both halves of a cut meet it and this does not happen with
@@ -216,9 +212,9 @@ std::vector<Piece> pave(
   return pieces;
 }
 
-/// The internal pieces from a checkpoint's, checked against this run's box and window.
-std::vector<Piece> resumed_pieces(const PavingState& state, const std::vector<Interval>& whole,
-                                  int first, int last) {
+/// Checks a checkpoint's paving against this run's box and window.
+void check_resumed(const PavingState& state, const std::vector<Interval>& whole, int first,
+                   int last) {
   auto same = [](const Interval& a, const Interval& b) {
     return (a.is_empty() && b.is_empty()) || (a.lo() == b.lo() && a.hi() == b.hi());
   };
@@ -234,9 +230,8 @@ std::vector<Piece> resumed_pieces(const PavingState& state, const std::vector<In
                                 " of its recording, this one runs " + std::to_string(first) +
                                 " to " + std::to_string(last));
   if (state.pieces.empty()) throw std::invalid_argument("the paving to resume has no pieces");
-  std::vector<Piece> out;
   for (std::size_t k = 0; k < state.pieces.size(); ++k) {
-    const PavingPiece& q = state.pieces[k];
+    const Piece& q = state.pieces[k];
     bool inside = q.box.size() == whole.size() && q.share.size() == whole.size();
     for (std::size_t j = 0; inside && j < whole.size(); ++j)
       inside = !q.box[j].is_empty() && q.box[j].subset(whole[j]);
@@ -244,14 +239,7 @@ std::vector<Piece> resumed_pieces(const PavingState& state, const std::vector<In
         q.tube.size() != static_cast<std::size_t>(last - first + 1))
       throw std::invalid_argument("the paving to resume: piece " + std::to_string(k + 1) +
                                   " does not fit its box and window");
-    Piece piece;
-    piece.p = q.box;
-    piece.reached = q.reached;
-    piece.tube = q.tube;
-    piece.share = q.share;
-    out.push_back(std::move(piece));
   }
-  return out;
 }
 
 }  // namespace
@@ -265,12 +253,12 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
   std::vector<Interval> params = box;
   if (o.parameter_set != nullptr) {
     Piece whole;
-    whole.p = box;
+    whole.box = box;
     if (!contract(o.parameter_set, box.size(), whole))
       throw std::invalid_argument(
           "the parameter box holds none of its identified set (the set's rows refute every "
           "parameter of it)");
-    params = whole.p;
+    params = whole.box;
   }
   if (o.counted >= static_cast<int>(problem.measured.size()))
     throw std::invalid_argument("expected the counted component among the measured ones");
@@ -439,31 +427,24 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
           report();
         };
       }
-      std::vector<Piece> resumed;
       if (o.resume != nullptr) {
         if (problem.series.size() != 1)
           throw std::invalid_argument("a paving can be resumed for one recording at a time");
-        resumed = resumed_pieces(*o.resume, whole, first, n - 1);
+        check_resumed(*o.resume, whole, first, n - 1);
       }
       std::function<void(const std::vector<Piece>&, bool)> keep;
       if (o.checkpoint) {
         keep = [&](const std::vector<Piece>& pieces, bool done) {
-          PavingState st;
-          st.whole = whole;
-          st.first = first;
-          st.last = n - 1;
-          for (const Piece& piece : pieces)
-            st.pieces.push_back({piece.p, piece.reached, piece.tube, piece.share});
-          o.checkpoint(st, done);
+          o.checkpoint(PavingState{whole, first, n - 1, pieces}, done);
         };
       }
       const std::vector<Piece> pieces =
           pave(integrators, s, np, state, first, n - 1, whole, o.max_pieces, o.cut_by_share,
                o.parameter_set, start, o.max_seconds, round,
-               o.resume != nullptr ? &resumed : nullptr, keep);
+               o.resume != nullptr ? &o.resume->pieces : nullptr, keep);
       r.pieces = static_cast<int>(pieces.size());
       for (const Piece& piece : pieces)
-        r.piece_params.emplace_back(piece.p.begin(), piece.p.begin() + static_cast<long>(np));
+        r.piece_params.emplace_back(piece.box.begin(), piece.box.begin() + static_cast<long>(np));
       const int reached = join(pieces, first, n - 1);
       r.t_reached = r.bounded_to = s.t[static_cast<std::size_t>(reached)];
       r.samples = n - 1;
