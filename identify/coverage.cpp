@@ -215,12 +215,7 @@ std::vector<Piece> pave(
 /// Checks a checkpoint's paving against this run's box and window.
 void check_resumed(const PavingState& state, const std::vector<Interval>& whole, int first,
                    int last) {
-  auto same = [](const Interval& a, const Interval& b) {
-    return (a.is_empty() && b.is_empty()) || (a.lo() == b.lo() && a.hi() == b.hi());
-  };
-  bool box = state.whole.size() == whole.size();
-  for (std::size_t k = 0; box && k < whole.size(); ++k) box = same(state.whole[k], whole[k]);
-  if (!box)
+  if (state.whole != whole)  // (Interval's ==: the same bounds, or both empty)
     throw std::invalid_argument(
         "the paving to resume was made for another box (parameters, constraints or initial "
         "state differ): its pieces do not cover this one");

@@ -9,9 +9,6 @@
 
 namespace vnmpc {
 
-namespace {
-
-// 1-based line and column of byte `offset` in `text`.
 std::pair<int, int> line_column(std::string_view text, std::size_t offset) {
   int line = 1, column = 1;
   for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
@@ -24,6 +21,8 @@ std::pair<int, int> line_column(std::string_view text, std::size_t offset) {
   }
   return {line, column};
 }
+
+namespace {
 
 [[noreturn]] void fail(const std::string& source, int line, int column, const std::string& what) {
   throw ParameterFileError(source + ":" + std::to_string(line) + ":" + std::to_string(column) +

@@ -7,6 +7,7 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "model/interval.h"
@@ -42,6 +43,10 @@ class ParameterFileError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
+
+/// The 1-based line and column of byte `offset` in `text` (for messages that name where a file
+/// is at fault).
+std::pair<int, int> line_column(std::string_view text, std::size_t offset);
 
 /// Parses JSON text (`source` names it in messages) for `model`: every parameter must be
 /// present exactly once, as [lo, hi] with lo <= hi, finite; "constraints", if present, as

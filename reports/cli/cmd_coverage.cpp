@@ -122,15 +122,7 @@ PavingState read_paving(const std::string& path, const std::string& fingerprint)
   const std::string text = file_bytes(path);
   if (text.empty() && !std::ifstream(path)) throw UsageError(path + ": cannot read the paving");
   auto where = [&](std::size_t offset) {
-    int line = 1, column = 1;
-    for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
+    const auto [line, column] = line_column(text, offset);
     return path + ":" + std::to_string(line) + ":" + std::to_string(column) + ": ";
   };
   auto at_key = [&](const std::string& key) {

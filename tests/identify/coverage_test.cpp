@@ -333,10 +333,6 @@ TEST(Coverage, PiecesOfTheWholeBoxHoldEverySampledTrajectoryAndCutWhereTheWidthI
   EXPECT_EQ(escaped, 0);
 }
 
-bool same_bits(const Interval& a, const Interval& b) {
-  return (a.is_empty() && b.is_empty()) || (a.lo() == b.lo() && a.hi() == b.hi());
-}
-
 // A paving stopped at 3 pieces and resumed from its checkpoint to 6 ends exactly as one run to 6
 // (the same pieces, bit for bit, and the same counts); a checkpoint of another box or window is
 // refused.
@@ -378,12 +374,12 @@ TEST(Coverage, APavingResumedFromItsCheckpointEndsAsOneRunThatDidNotStop) {
   ASSERT_EQ(resumed.piece_params.size(), straight.piece_params.size());
   for (std::size_t k = 0; k < straight.piece_params.size(); ++k) {
     for (std::size_t j = 0; j < box.size(); ++j)
-      EXPECT_TRUE(same_bits(resumed.piece_params[k][j], straight.piece_params[k][j]));
+      EXPECT_TRUE(resumed.piece_params[k][j] == straight.piece_params[k][j]);
   }
   ASSERT_EQ(resumed.tube.size(), straight.tube.size());
   int differ = 0;
   for (std::size_t i = 0; i < straight.tube.size(); ++i)
-    differ += same_bits(resumed.tube[i], straight.tube[i]) ? 0 : 1;
+    differ += resumed.tube[i] == straight.tube[i] ? 0 : 1;
   EXPECT_EQ(differ, 0);
 
   // Another box (one parameter wider): its pieces would not cover it.
