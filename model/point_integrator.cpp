@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace vnmpc {
@@ -30,11 +31,16 @@ std::vector<std::vector<double>> simulate_point(const OdeModel& model, std::vect
   out.reserve(times.size());
   double t = 0.0;
   std::size_t next = 0;
-  while (next < times.size() && times[next] <= 0.0) {
-    out.push_back(y);
-    ++next;
-  }
   while (next < times.size()) {
+    // A time within a few ulps of where the integration stands (0, or a time one rounding past
+    // an input switch) is that state: odeint takes no step over so short an interval and calls
+    // no observer for it.
+    const double tiny = 64.0 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t));
+    if (times[next] <= t + tiny) {
+      out.push_back(y);
+      ++next;
+      continue;
+    }
     const double segment_end =
         input.dt > 0.0 ? (std::floor(t / input.dt + 0.5) + 1.0) * input.dt : times.back();
     const std::vector<double> u = input.at(t + 0.5 * (input.dt > 0 ? input.dt : 1.0) * 1e-9);
@@ -46,13 +52,16 @@ std::vector<std::vector<double>> simulate_point(const OdeModel& model, std::vect
     std::size_t last = next;
     while (last < times.size() && times[last] <= segment_end) obs_times.push_back(times[last++]);
     const double stop = std::min(segment_end, times.back());
-    if (obs_times.back() < stop) obs_times.push_back(stop);
+    if (obs_times.back() + tiny < stop) obs_times.push_back(stop);
     auto stepper = odeint::make_dense_output(options.abs_tol, options.rel_tol,
                                              odeint::runge_kutta_dopri5<State>());
     std::vector<State> states;
     odeint::integrate_times(stepper, rhs, y, obs_times.begin(), obs_times.end(),
                             options.initial_step,
                             [&](const State& x, double) { states.push_back(x); });
+    if (states.size() != obs_times.size()) {
+      throw std::runtime_error("simulate_point: the integrator skipped an observation time");
+    }
     for (std::size_t i = next; i < last; ++i) out.push_back(states[1 + (i - next)]);
     y = states.back();
     t = stop;

@@ -19,6 +19,7 @@ vnmpc_test(affine_taylor_test SOURCES model/affine_taylor_test.cpp LIBS vnmpc::m
 vnmpc_test(parameter_set_test SOURCES model/parameter_set_test.cpp LIBS vnmpc::model)
 vnmpc_test(varying_input_test SOURCES model/varying_input_test.cpp LIBS vnmpc::model)
 vnmpc_test(storage_function_test SOURCES model/storage_function_test.cpp LIBS vnmpc::model)
+vnmpc_test(point_integrator_test SOURCES model/point_integrator_test.cpp LIBS vnmpc::model)
 if(VNMPC_SANITIZE)
   target_compile_definitions(storage_function_test PRIVATE VNMPC_SANITIZE=1)
 endif()
