@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "filters/csv_table.h"
+#include "model/parameter_set.h"
 
 namespace vnmpc {
 
@@ -117,25 +118,20 @@ RecordingMeta read_meta(const std::string& path) {
   RecordingMeta meta;
   std::ifstream in(path, std::ios::binary);
   if (!in) return meta;
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    // Byte offset -> line/column.
-    const std::string s = text.str();
-    int line = 1, col = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < s.size(); ++i) {
-      if (s[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
+    const auto [line, col] = line_column(text, e.byte == 0 ? 0 : e.byte - 1);
     throw CsvError(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
                    ": not valid JSON");
+  } catch (const nlohmann::json::out_of_range& e) {  // a number outside double's range
+    const auto [line, col] = line_column(text, json_overflow_offset(text, e.what()));
+    throw CsvError(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                   ": expected a number within double's range");
   }
   if (!j.is_object()) throw CsvError(path + ":1:1: expected a JSON object");
   auto number = [&](const char* key, double& out, bool positive) {

@@ -22,6 +22,17 @@ std::pair<int, int> line_column(std::string_view text, std::size_t offset) {
   return {line, column};
 }
 
+std::size_t json_overflow_offset(std::string_view text, std::string_view message) {
+  const std::string_view lead = "parsing '";
+  const std::size_t open = message.find(lead);
+  if (open == std::string_view::npos) return 0;
+  const std::size_t from = open + lead.size();
+  const std::size_t close = message.find('\'', from);
+  if (close == std::string_view::npos || close == from) return 0;
+  const std::size_t at = text.find(message.substr(from, close - from));
+  return at == std::string_view::npos ? 0 : at;
+}
+
 namespace {
 
 [[noreturn]] void fail(const std::string& source, int line, int column, const std::string& what) {
@@ -93,6 +104,9 @@ ParameterSet parse_parameter_set(std::string_view text, const std::string& sourc
     if (const auto pos = what.find("parse error"); pos != std::string::npos)
       what = what.substr(pos);
     fail(source, line, column, "not valid JSON: " + what);
+  } catch (const nlohmann::json::out_of_range& e) {  // a number outside double's range
+    const auto [line, column] = line_column(text, json_overflow_offset(text, e.what()));
+    fail(source, line, column, "expected a number within double's range");
   }
   if (!doc.is_object())
     fail(source, 1, 1, "expected a JSON object with \"model\" and \"parameters\"");

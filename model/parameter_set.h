@@ -48,6 +48,11 @@ class ParameterFileError : public std::invalid_argument {
 /// is at fault).
 std::pair<int, int> line_column(std::string_view text, std::size_t offset);
 
+/// Where in `text` the number lies that a JSON parser's "number overflow parsing '1e999'"
+/// message names (nlohmann reports a number outside double's range with no position): the byte
+/// offset of its first occurrence, or 0 if the message names none that the text holds.
+std::size_t json_overflow_offset(std::string_view text, std::string_view message);
+
 /// Parses JSON text (`source` names it in messages) for `model`: every parameter must be
 /// present exactly once, as [lo, hi] with lo <= hi, finite; "constraints", if present, as
 /// above (2 k + 2 finite numbers per row, each pair lo <= hi).

@@ -134,6 +134,9 @@ PavingState read_paving(const std::string& path, const std::string& fingerprint)
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw UsageError(where(e.byte == 0 ? 0 : e.byte - 1) + "not valid JSON");
+  } catch (const nlohmann::json::out_of_range& e) {  // a number outside double's range
+    throw UsageError(where(json_overflow_offset(text, e.what())) +
+                     "expected a number within double's range");
   }
   auto text_at = [&](const char* key) {
     return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();

@@ -20,6 +20,11 @@ check_bad "text in a number" "t,y1,y3,tau\n0,0,zero,0\n" "badrec.csv:2:5: expect
 check_bad "overflow" "t,y1,y3,tau\n0,1e400,0,0\n" "badrec.csv:2:3: number out of range"
 check_bad "time not increasing" "t,y1,y3,tau\n0,0,0,0\n0,0,0,0\n" "badrec.csv:3:1: time not increasing"
 check_bad "binary junk" "\x01\x02\xff\xfe,\x00\n" "badrec.csv:1:"
+printf 't,y1,y3,tau\n0,0,0,0\n0.01,0,0,0\n0.02,0,0,0\n' >"$tmp/huge.csv"
+printf '{"encoder_cpr": 1e999}\n' >"$tmp/huge.meta.json"
+expect 2 "filter a sidecar number beyond double's range" -- "$vnmpc" filter "$tmp/huge.csv" --out "$tmp/huge_out.csv"
+expect_one_line "filter a sidecar number beyond double's range"
+grep -q "huge.meta.json:1:17: expected a number within double's range" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sidecar overflow message: $(cat "$tmp/err")"; }
 expect 2 "filter missing file" -- "$vnmpc" filter "$tmp/none.csv" --out "$tmp/x.csv"
 grep -q "none.csv:1:1: cannot open" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: missing file message"; }
 expect 2 "filter too short" -- "$vnmpc" filter "$tmp/in.csv" --out "$tmp/x.csv"

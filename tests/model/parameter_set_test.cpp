@@ -60,6 +60,18 @@ TEST(ParameterSet, BadFilesNameFileLineAndColumn) {
   EXPECT_EQ(e.substr(0, 9), "p.json:3:") << e;
 }
 
+// nlohmann reports a number beyond double's range as out_of_range, with no position: it was
+// caught as a generic error (exit status 1, no file, line or column).
+TEST(ParameterSet, ANumberBeyondDoublesRangeNamesItsLineAndColumn) {
+  std::string huge = kGood;
+  huge.replace(huge.find("0.07]"), 4, "7e999");
+  const std::string e = error_of(huge);
+  EXPECT_EQ(e, "p.json:3:17: expected a number within double's range") << e;
+  EXPECT_EQ(json_overflow_offset("[1, -5e400]", "number overflow parsing '-5e400'"), 4u);
+  EXPECT_EQ(json_overflow_offset("[1]", "number overflow parsing '-5e400'"), 0u);
+  EXPECT_EQ(json_overflow_offset("[1]", "something else"), 0u);
+}
+
 TEST(ParameterSet, ConstraintsRoundTripExactlyAndBadRowsNameTheirLine) {
   FurutaPendulum m;
   ParameterSet p = parse_parameter_set(kGood, "p.json", m);
