@@ -6,7 +6,8 @@ paving checkpoint, or an option value) and runs one subcommand on it. Whatever t
 CLI must end with status 0, 1 (could not do it) or 2 (bad input), with no sanitizer report, no
 library exception text (nlohmann's "[json.exception", the standard library's), and, for bad
 input, one line on standard error that names what to fix. The cases are drawn from a fixed seed,
-so a failure can be replayed: the failing case's files and command are kept in the output folder.
+so a failure can be replayed (on a machine with the same files: the QUBE recordings beside the
+checkout add cases of their own reader): the failing case's files and command are kept.
 
     fuzz_inputs.py VNMPC SOURCE_DIR [--cases N] [--seed S] [--keep DIR]
 
@@ -70,6 +71,12 @@ def main():
     point = json.dumps({'model': 'furuta-pendulum', 'parameters': truth['parameters']}, indent=2)
     box = json.dumps({'model': 'furuta-pendulum', 'parameters': {
         k: [v[0] * 0.98, v[1] * 1.02] for k, v in truth['parameters'].items()}}, indent=2)
+    # The Quanser files' own reader, where the real recordings sit beside the checkout.
+    qube_dir = os.path.join(a.source, '..', 'shared', 'data', 'qube-servo2', 'validation')
+    qube = None
+    if os.path.isdir(qube_dir):
+        names = sorted(n for n in os.listdir(qube_dir) if n.endswith('.csv'))
+        qube = open(os.path.join(qube_dir, names[0])).read() if names else None
     work = tempfile.mkdtemp(prefix='vnmpc-fuzz-')
     keep = a.keep or os.path.join(work, 'failed')
 
@@ -77,7 +84,13 @@ def main():
         kind = rng.choice(['recording', 'recording', 'sidecar', 'params', 'params', 'input',
                            'coverage', 'resume', 'options', 'options', 'options'])
         files, args = {}, []
-        if kind == 'recording':
+        if kind == 'recording' and qube is not None and rng.random() < 0.3:
+            files = {'q.csv': mutate(rng, head(qube, 200))}
+            args = rng.choice([['filter', '--format', 'qube-servo2', '@q.csv', '--out', '@o.csv'],
+                               ['coverage', '--format', 'qube-servo2', '--params', '@p.json',
+                                '@q.csv', '--horizon', '0.05', '--horizon-pieces', '1']])
+            files['p.json'] = point
+        elif kind == 'recording':
             files = {'r.csv': mutate(rng, head(recording, rng.choice([30, 200, 600]))),
                      'r.meta.json': meta}
             args = rng.choice([['filter', '@r.csv', '--out', '@o.csv'],
