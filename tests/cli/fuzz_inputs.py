@@ -5,7 +5,7 @@ Each case writes a mutated copy of a valid input (recording, sidecar, parameter 
 paving checkpoint, or an option value) and runs one subcommand on it. Whatever the input, the
 CLI must end with status 0, 1 (could not do it) or 2 (bad input), with no sanitizer report, no
 library exception text (nlohmann's "[json.exception", the standard library's), and, for bad
-input, one line on standard error that names what to fix. The cases are drawn from a fixed seed,
+input, one line on standard error that names what to fix and no output written. The cases are drawn from a fixed seed,
 so a failure can be replayed (on a machine with the same files: the QUBE recordings beside the
 checkout add cases of their own reader): the failing case's files and command are kept.
 
@@ -174,8 +174,10 @@ def main():
             text = open(path).read() if os.path.exists(path) else '{}'
             with open(path, 'w', encoding='utf-8', errors='surrogateescape') as f:
                 f.write(mutate(rng, text))
+        given = set(os.listdir(folder))
         status, err = run(folder, args)
         lines = [l for l in err.strip().split('\n') if l]
+        written = sorted(set(os.listdir(folder)) - given)
         why = None
         if status not in (0, 1, 2):
             why = f'status {status}'
@@ -183,6 +185,8 @@ def main():
             why = 'a library message or a crash'
         elif status == 2 and len(lines) != 1:
             why = f'{len(lines)} lines of error for bad input'
+        elif status == 2 and written:
+            why = f'bad input, yet it wrote {", ".join(written)}'
         if why:
             failed += 1
             dest = os.path.join(keep, f'case{n}')
