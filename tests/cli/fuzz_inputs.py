@@ -6,8 +6,9 @@ paving checkpoint, or an option value) and runs one subcommand on it. Whatever t
 CLI must end with status 0, 1 (could not do it) or 2 (bad input), with no sanitizer report, no
 library exception text (nlohmann's "[json.exception", the standard library's), and, for bad
 input, one line on standard error that names what to fix and no output written. The cases are
-drawn from a fixed seed, so a failure can be replayed (on a machine with the same files: the QUBE recordings beside the
-checkout add cases of their own reader): the failing case's files and command are kept.
+drawn from a fixed seed, so a failure can be replayed (on a machine with the same files: the
+QUBE recordings beside the checkout add cases of their own reader); the failing case's files
+and command are kept.
 
     fuzz_inputs.py VNMPC SOURCE_DIR [--cases N] [--seed S] [--keep DIR]
 
