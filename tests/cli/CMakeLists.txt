@@ -8,8 +8,8 @@ if(VNMPC_SANITIZE)
 endif()
 
 # Mutated input files and option values (tests/cli/fuzz_inputs.py): every run ends with status
-# 0, 1 or 2, no crash or library message, one line and no output for bad input. A fixed seed, so a failure
-# replays; fewer cases under the sanitizers (about 3 s a case there against 0.2 s).
+# 0, 1 or 2, no crash or library message, one line and no output for bad input. A fixed seed, so
+# a failure replays; fewer cases under the sanitizers (about 3 s a case there against 0.2 s).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 if(VNMPC_SANITIZE)
   set(VNMPC_FUZZ_CASES 20)
