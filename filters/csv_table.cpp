@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -33,6 +34,12 @@ std::string printable(std::string_view field) {
   return out;
 }
 
+std::string printable_limit(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 std::string trim(std::string_view s) {
   std::size_t a = 0, b = s.size();
   while (a < b && (s[a] == ' ' || s[a] == '\t')) ++a;
@@ -59,7 +66,8 @@ int CsvTable::require(const std::string& name) const {
   return c;
 }
 
-CsvTable parse_csv(std::string_view text, const std::string& source, bool has_header) {
+CsvTable parse_csv(std::string_view text, const std::string& source, bool has_header,
+                   double max_abs) {
   CsvTable table;
   table.source = source;
   if (text.empty()) fail(source, 1, 1, "empty file");
@@ -126,6 +134,11 @@ CsvTable parse_csv(std::string_view text, const std::string& source, bool has_he
       if (std::isinf(v) || (errno == ERANGE && std::fabs(v) > 1.0)) {
         fail(source, line, col, "number out of range in column '" + table.columns[i] + "'");
       }
+      if (std::fabs(v) > max_abs) {
+        fail(source, line, col,
+             "expected a number within +-" + printable_limit(max_abs) + " in column '" +
+                 table.columns[i] + "', got '" + printable(f) + "'");
+      }
       row[i] = v;
     }
     table.rows.push_back(std::move(row));
@@ -135,12 +148,12 @@ CsvTable parse_csv(std::string_view text, const std::string& source, bool has_he
   return table;
 }
 
-CsvTable read_csv(const std::string& path, bool has_header) {
+CsvTable read_csv(const std::string& path, bool has_header, double max_abs) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, 1, 1, "cannot open the file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_csv(text.str(), path, has_header);
+  return parse_csv(text.str(), path, has_header, max_abs);
 }
 
 }  // namespace vnmpc

@@ -187,7 +187,7 @@ Recording read_recording(const std::string& path) {
     meta_path = meta_path.substr(0, meta_path.size() - 4);
   }
   r.meta = read_meta(meta_path + ".meta.json");
-  const CsvTable table = read_csv(path);
+  const CsvTable table = read_csv(path, true, kRecordingMaxAbs);
   const int ct = table.require("t"), c1 = table.require("y1"), c3 = table.require("y3");
   const int cu = table.require(input_column(r.meta.actuator));
   for (std::size_t i = 0; i < table.rows.size(); ++i) {
@@ -202,7 +202,7 @@ Recording read_recording(const std::string& path) {
 }
 
 Recording import_qube_servo2(const std::string& path) {
-  const CsvTable table = read_csv(path, false);
+  const CsvTable table = read_csv(path, false, kRecordingMaxAbs);
   if (table.columns.size() != 6) {
     throw CsvError(
         path + ":1:1: expected 6 columns (voltage, theta, alpha, timestamp, thetad, alphad), got " +

@@ -68,9 +68,14 @@ struct Recording {
   std::vector<int> lines;
 };
 
+/// No recording holds a number above this in magnitude (a time, an angle or an input; 1e15 rad
+/// is 1.6e14 turns). The readers refuse one: past it the filters' sums and least squares'
+/// squared residuals could overflow to infinity.
+inline constexpr double kRecordingMaxAbs = 1e15;
+
 /// Reads a SPEC §7 recording (and REC.meta.json next to it, if present). Throws CsvError /
 /// std::invalid_argument with "file:line:column: what" for every malformed input, including
-/// time not increasing.
+/// time not increasing and a number above kRecordingMaxAbs in magnitude.
 Recording read_recording(const std::string& path);
 
 /// Imports a Quanser QUBE-Servo 2 file of shared/data/qube-servo2 (no header; columns voltage,

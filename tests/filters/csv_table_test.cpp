@@ -22,6 +22,18 @@ TEST(CsvTable, ReadsHeaderAndRows) {
   EXPECT_EQ(t.lines[1], 3);
 }
 
+TEST(CsvTable, ANumberAboveTheLimitNamesItsLineAndColumn) {
+  const std::string text = "t,y1\n0,1e15\n0.01,-1.5e15\n";
+  EXPECT_NO_THROW(parse_csv(text, "r.csv"));  // no limit by default
+  try {
+    parse_csv(text, "r.csv", true, 1e15);
+    ADD_FAILURE() << "expected a CsvError";
+  } catch (const CsvError& e) {
+    EXPECT_STREQ(e.what(),
+                 "r.csv:3:6: expected a number within +-1e+15 in column 'y1', got '-1.5e15'");
+  }
+}
+
 TEST(CsvTable, EveryMalformedInputNamesFileLineAndColumn) {
   EXPECT_EQ(error_of(""), "r.csv:1:1: empty file");
   EXPECT_EQ(error_of("t,y1\n"), "r.csv:2:1: no data rows (only a header)");
