@@ -6,10 +6,16 @@
 #include <new>
 #include <vector>
 
+#include <glog/logging.h>
+
 #include "reports/cli/cli_common.h"
 
 int main(int argc, char** argv) {
   using namespace vnmpc::cli;
+  // Ceres logs through glog to standard error (a residual that is not finite, a covariance it
+  // cannot factor), whatever its solver's logging options say. This program reports outcomes
+  // itself, one line each, so only glog's fatal messages get through.
+  FLAGS_minloglevel = google::GLOG_FATAL;
   CLI::App app{"vnmpc: guaranteed identification and validated nonlinear model predictive control",
                "vnmpc"};
   app.set_version_flag("--version", std::string("vnmpc ") + VNMPC_VERSION);
