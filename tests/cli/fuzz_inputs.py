@@ -19,6 +19,7 @@ import argparse
 import json
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -35,7 +36,20 @@ LIBRARY_TEXT = ['[json.exception', 'basic_string', 'vector::', 'std::', 'stoi', 
                 'terminate called', 'runtime error:', 'Sanitizer', 'Aborted', 'core dumped']
 
 
+NUMBERS = ['0', '-0', '-1', '1e308', '-1e308', '1e-320', '1e30', '-1e30', '3', '1e-9', '12345',
+           '0.5', '-0.5']
+NUMBER = re.compile(r'-?\d+(\.\d*)?([eE][-+]?\d+)?')
+
+
 def mutate(rng, text, edits=None):
+    """Half the time a few edits that break the syntax, half the time a few numbers replaced by
+    others that parse (so the files get past their parsers to the checks of what they mean)."""
+    if rng.random() < 0.5:
+        spans = [m.span() for m in NUMBER.finditer(text)]
+        for start, end in sorted(rng.sample(spans, min(len(spans), rng.randint(1, 3))),
+                                 reverse=True):
+            text = text[:start] + rng.choice(NUMBERS) + text[end:]
+        return text
     s = list(text)
     for _ in range(edits or rng.randint(1, 4)):
         i = rng.randrange(len(s) + 1)
@@ -83,11 +97,13 @@ def main():
 
     def case():
         kind = rng.choice(['recording', 'recording', 'sidecar', 'params', 'params', 'input',
-                           'coverage', 'resume', 'options', 'options', 'options'])
+                           'coverage', 'resume', 'options', 'options', 'options', 'prior'])
         files, args = {}, []
         if kind == 'recording' and qube is not None and rng.random() < 0.3:
             files = {'q.csv': mutate(rng, head(qube, 200))}
             args = rng.choice([['filter', '--format', 'qube-servo2', '@q.csv', '--out', '@o.csv'],
+                               ['identify', '--format', 'qube-servo2', '@q.csv', '--out', '@id',
+                                '--method', 'idm', '--max-seconds', '1'],
                                ['coverage', '--format', 'qube-servo2', '--params', '@p.json',
                                 '@q.csv', '--horizon', '0.05', '--horizon-pieces', '1']])
             files['p.json'] = point
@@ -107,6 +123,14 @@ def main():
                  '@t.csv'],
                 ['control', '--params', '@p.json', '--y0', '0,0,0,0', '--t-end', '0.03', '--out',
                  '@run']])
+        elif kind == 'prior':  # a parameter file in another role: identify's prior, the plant
+            files = {'p.json': point, 'q.json': mutate(rng, rng.choice([point, box])),
+                     'r.csv': head(recording, 400), 'r.meta.json': meta}
+            args = rng.choice([
+                ['identify', '@r.csv', '--out', '@id', '--method', 'idm', '--max-seconds', '1',
+                 '--integral-windows', 'none', '--prior', '@q.json'],
+                ['control', '--params', '@p.json', '--plant-params', '@q.json', '--y0', '0,0,0,0',
+                 '--t-end', '0.03', '--out', '@run']])
         elif kind == 'input':
             rows = ''.join(f'{i * 0.01},{rng.uniform(-0.1, 0.1)}\n' for i in range(10))
             files = {'p.json': point, 'in.csv': mutate(rng, 't,tau\n' + rows)}
@@ -159,6 +183,7 @@ def main():
         return p.returncode, p.stderr.decode('utf-8', 'replace')
 
     failed = 0
+    seen = {}  # (kind, status) -> cases: what the draws exercised
     for n in range(a.cases):
         kind, files, args = case()
         folder = os.path.join(work, 'case')
@@ -179,6 +204,7 @@ def main():
         status, err = run(folder, args)
         lines = [l for l in err.strip().split('\n') if l]
         written = sorted(set(os.listdir(folder)) - given)
+        seen[(kind, status)] = seen.get((kind, status), 0) + 1
         why = None
         if status not in (0, 1, 2):
             why = f'status {status}'
@@ -196,6 +222,8 @@ def main():
             with open(os.path.join(dest, 'command'), 'w') as f:
                 f.write(' '.join(args) + f'\nstatus {status}\n{err}')
             print(f'FAIL case {n} ({kind}): {why}: {" ".join(args)}\n    {err[:300]!r}')
+    print('cases by kind and status: ' + ', '.join(
+        f'{k} {st}: {c}' for (k, st), c in sorted(seen.items(), key=lambda x: str(x[0]))))
     print(f'cli fuzz: {a.cases - failed} passed, {failed} failed (seed {a.seed}; failing cases '
           f'kept in {keep})' if failed else f'cli fuzz: {a.cases} passed, 0 failed (seed {a.seed})')
     if not failed:
