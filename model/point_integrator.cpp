@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace vnmpc {
 
@@ -56,11 +57,27 @@ std::vector<std::vector<double>> simulate_point(const OdeModel& model, std::vect
     auto stepper = odeint::make_dense_output(options.abs_tol, options.rel_tol,
                                              odeint::runge_kutta_dopri5<State>());
     std::vector<State> states;
-    odeint::integrate_times(stepper, rhs, y, obs_times.begin(), obs_times.end(),
-                            options.initial_step,
-                            [&](const State& x, double) { states.push_back(x); });
+    try {
+      odeint::integrate_times(
+          stepper, rhs, y, obs_times.begin(), obs_times.end(), options.initial_step,
+          [&](const State& x, double) { states.push_back(x); },
+          odeint::max_step_checker(options.max_steps));
+    } catch (const odeint::odeint_error&) {
+      throw std::runtime_error(
+          "the point simulation took more than " + std::to_string(options.max_steps) +
+          " steps between t = " + std::to_string(t) + " s and t = " + std::to_string(stop) +
+          " s: the model's dynamics at these parameters are far faster than the time grid, or "
+          "grow without bound");
+    }
     if (states.size() != obs_times.size()) {
       throw std::runtime_error("simulate_point: the integrator skipped an observation time");
+    }
+    for (const State& x : states) {
+      for (double v : x) {
+        if (!std::isfinite(v))
+          throw std::runtime_error("the point simulation's state is no longer finite by t = " +
+                                   std::to_string(stop) + " s");
+      }
     }
     for (std::size_t i = next; i < last; ++i) out.push_back(states[1 + (i - next)]);
     y = states.back();

@@ -14,6 +14,10 @@ struct PointIntegratorOptions {
   double abs_tol = 1e-12;
   double rel_tol = 1e-12;
   double initial_step = 1e-4;
+  /// At most this many steps between two consecutive output times (or input switches): a
+  /// solution that needs more (dynamics far faster than the time grid, or growing without bound)
+  /// ends the simulation with an error instead of running for hours.
+  int max_steps = 100000;
 };
 
 /// Piecewise-constant input: value[j] holds on [j*dt, (j+1)*dt); the last value holds after.
@@ -24,7 +28,9 @@ struct PiecewiseConstantInput {
 };
 
 /// States at each of `times` (increasing, >= 0), starting from y0 at t = 0. Integration restarts
-/// at every input switch so the discontinuities are not stepped over.
+/// at every input switch so the discontinuities are not stepped over. Throws std::runtime_error
+/// (naming the time) when a stretch takes more than options.max_steps steps or the state stops
+/// being finite.
 std::vector<std::vector<double>> simulate_point(const OdeModel& model, std::vector<double> y0,
                                                 const std::vector<double>& params,
                                                 const PiecewiseConstantInput& input,

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <string>
 
 namespace vnmpc {
 
@@ -131,8 +132,24 @@ PlantRun run_plant(const Plant& plant, ValidatedIntegrator* exact, std::vector<d
   };
   auto stepper = odeint::make_dense_output(tol, tol, odeint::runge_kutta_dopri5<State>());
   std::vector<State> states;
-  odeint::integrate_times(stepper, rhs, y, obs.begin(), obs.end(), 1e-5,
-                          [&](const State& x, double) { states.push_back(x); });
+  constexpr int kMaxSteps = 100000;  // between two check times: a period takes tens
+  try {
+    odeint::integrate_times(
+        stepper, rhs, y, obs.begin(), obs.end(), 1e-5,
+        [&](const State& x, double) { states.push_back(x); }, odeint::max_step_checker(kMaxSteps));
+  } catch (const odeint::odeint_error&) {
+    throw std::runtime_error("the plant's simulation took more than " + std::to_string(kMaxSteps) +
+                             " steps within the period from t = " + std::to_string(t0) +
+                             " s: its dynamics at these parameters are far "
+                             "faster than the period, or grow without bound");
+  }
+  for (const State& x : states) {
+    for (double v : x) {
+      if (!std::isfinite(v))
+        throw std::runtime_error(
+            "the plant's state is no longer finite by t = " + std::to_string(t1) + " s");
+    }
+  }
   y = states.back();
   states.erase(states.begin());  // t0
   out.states = std::move(states);

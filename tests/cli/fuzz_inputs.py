@@ -107,8 +107,8 @@ def main():
                                ['coverage', '--format', 'qube-servo2', '--params', '@p.json',
                                 '@q.csv', '--horizon', '0.05', '--horizon-pieces', '1']])
             files['p.json'] = point
-        elif kind == 'recording':
-            files = {'r.csv': mutate(rng, head(recording, rng.choice([30, 200, 600]))),
+        elif kind == 'recording':  # identify needs the whole 4 s (segments shorter are refused)
+            files = {'r.csv': mutate(rng, head(recording, rng.choice([30, 200, 600, 2001]))),
                      'r.meta.json': meta}
             args = rng.choice([['filter', '@r.csv', '--out', '@o.csv'],
                                ['identify', '@r.csv', '--out', '@id', '--method', 'idm',
@@ -125,7 +125,7 @@ def main():
                  '@run']])
         elif kind == 'prior':  # a parameter file in another role: identify's prior, the plant
             files = {'p.json': point, 'q.json': mutate(rng, rng.choice([point, box])),
-                     'r.csv': head(recording, 400), 'r.meta.json': meta}
+                     'r.csv': recording, 'r.meta.json': meta}
             args = rng.choice([
                 ['identify', '@r.csv', '--out', '@id', '--method', 'idm', '--max-seconds', '1',
                  '--integral-windows', 'none', '--prior', '@q.json'],

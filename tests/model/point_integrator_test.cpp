@@ -1,12 +1,15 @@
 // The point integrator (model/point_integrator.h) at observation times that odeint cannot step
 // to: a time one rounding past an input switch, or one rounding from the start, is the state
-// there, and never a read past the observer's results (which crashed before).
+// there, and never a read past the observer's results (which crashed before); and dynamics far
+// faster than the time grid end with an error, not a run of hours.
 
 #include "model/point_integrator.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "model/furuta_pendulum.h"
@@ -54,6 +57,29 @@ TEST(PointIntegrator, TimesAtOrOneRoundingFromTheStartAreTheInitialState) {
   ASSERT_EQ(ys.size(), 4u);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(ys[i], y0);
   EXPECT_GT(std::abs(ys[3][2] - y0[2]), 1e-3);  // it swings
+}
+
+TEST(PointIntegrator, DynamicsFarFasterThanTheTimeGridEndWithAnError) {
+  const FurutaPendulum model;
+  std::vector<double> p = midpoint_parameters();
+  p[FurutaPendulumDynamics::kMug] = -1e30;  // a plant file's typo: 2e16 /s growth
+  const PiecewiseConstantInput input{0.016, {{0.0}}};
+  PointIntegratorOptions o;
+  o.max_steps = 2000;
+  try {
+    simulate_point(model, {0.0, 0.0, 1.0, 0.0}, p, input, {0.01, 0.02}, o);
+    ADD_FAILURE() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(what.find("more than 2000 steps") != std::string::npos ||
+                what.find("no longer finite") != std::string::npos)
+        << what;
+  }
+  // The same grid at the real parameters stays within the limit.
+  EXPECT_EQ(
+      simulate_point(model, {0.0, 0.0, 1.0, 0.0}, midpoint_parameters(), input, {0.01, 0.02}, o)
+          .size(),
+      2u);
 }
 
 }  // namespace
