@@ -165,7 +165,7 @@ LpOutcome dual_simplex(const Linearized& lin, const Eigen::VectorXd& c, int max_
     for (std::size_t i = 0; i < m; ++i) violation[i] = -lin.h[i];
     for (std::size_t j = 0; j < k; ++j) {
       const double sj = out.s[j];
-      const double* gj = &lin.gt[j * m];
+      const double* gj = lin.gt.data() + j * m;  // no rows (m = 0): gt is empty
       for (std::size_t i = 0; i < m; ++i) violation[i] += gj[i] * sj;
     }
     double worst = kFeasibilityTol;
