@@ -4,6 +4,7 @@
 // tolerances, not bounded.
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "model/ode_model.h"
@@ -26,6 +27,16 @@ struct PiecewiseConstantInput {
   std::vector<std::vector<double>> values;
   const std::vector<double>& at(double t) const;
 };
+
+/// dy/dt = rhs(y, dy) (no time dependence) from `y` at times[0]: the states at every one of
+/// `times` (increasing, at least two; the first is `y` itself) by Dormand-Prince with dense
+/// output at options' tolerances and first step; `y` becomes the state at times.back(). Throws
+/// std::runtime_error, beginning with `subject` ("the plant's simulation"), when a stretch
+/// between two times takes more than options.max_steps steps or the state stops being finite.
+std::vector<std::vector<double>> integrate_point(
+    const std::function<void(const double* y, double* dy)>& rhs, std::vector<double>& y,
+    const std::vector<double>& times, const PointIntegratorOptions& options,
+    const std::string& subject);
 
 /// States at each of `times` (increasing, >= 0), starting from y0 at t = 0. Integration restarts
 /// at every input switch so the discontinuities are not stepped over. Throws std::runtime_error

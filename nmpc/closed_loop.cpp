@@ -1,9 +1,9 @@
 #include "nmpc/closed_loop.h"
 
+#include "model/point_integrator.h"
 #include "nmpc/point_prediction.h"
 
 #include <algorithm>
-#include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -124,33 +124,12 @@ PlantRun run_plant(const Plant& plant, ValidatedIntegrator* exact, std::vector<d
       return out;
     }
   }
-  namespace odeint = boost::numeric::odeint;
-  using State = std::vector<double>;
-  auto rhs = [&](const State& x, State& dx, double) {
-    dx.resize(x.size());
-    plant.dynamics(x.data(), u.data(), dx.data());
-  };
-  auto stepper = odeint::make_dense_output(tol, tol, odeint::runge_kutta_dopri5<State>());
-  std::vector<State> states;
-  constexpr int kMaxSteps = 100000;  // between two check times: a period takes tens
-  try {
-    odeint::integrate_times(
-        stepper, rhs, y, obs.begin(), obs.end(), 1e-5,
-        [&](const State& x, double) { states.push_back(x); }, odeint::max_step_checker(kMaxSteps));
-  } catch (const odeint::odeint_error&) {
-    throw std::runtime_error("the plant's simulation took more than " + std::to_string(kMaxSteps) +
-                             " steps within the period from t = " + std::to_string(t0) +
-                             " s: its dynamics at these parameters are far "
-                             "faster than the period, or grow without bound");
-  }
-  for (const State& x : states) {
-    for (double v : x) {
-      if (!std::isfinite(v))
-        throw std::runtime_error(
-            "the plant's state is no longer finite by t = " + std::to_string(t1) + " s");
-    }
-  }
-  y = states.back();
+  PointIntegratorOptions o;
+  o.abs_tol = o.rel_tol = tol;
+  o.initial_step = 1e-5;  // max_steps 100,000 between check times: a period takes tens
+  std::vector<std::vector<double>> states =
+      integrate_point([&](const double* x, double* dx) { plant.dynamics(x, u.data(), dx); }, y, obs,
+                      o, "the plant's simulation");
   states.erase(states.begin());  // t0
   out.states = std::move(states);
   out.slack.assign(out.states.size(), slack);
