@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "filters/csv_table.h"
+#include "filters/recording.h"
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
 #include "model/validated_integrator.h"
@@ -44,6 +45,10 @@ int run_simulate(const SimulateOptions& o) {
   if (!(o.t_end > 0.0)) throw UsageError("--t-end: expected a positive end time in seconds");
   if (o.tau.empty() == o.input.empty()) throw UsageError("give exactly one of --tau and --input");
   if (const std::string why = o.integrator.validate(); !why.empty()) throw UsageError(why);
+  if (!(o.input_uncertainty >= 0.0 && o.input_uncertainty <= kRecordingMaxAbs)) {
+    throw UsageError("--input-uncertainty: expected a half-width in [0, 1e15] N*m, got " +
+                     reports::fmt(o.input_uncertainty, 6));
+  }
 
   // The input as segments [t_j, t_{j+1}) with one unknown value each in its box.
   std::vector<double> seg_end;
@@ -60,7 +65,7 @@ int run_simulate(const SimulateOptions& o) {
       seg_input.push_back(u);
     }
   } else {
-    const CsvTable rec = read_csv(o.input);
+    const CsvTable rec = read_csv(o.input, true, kRecordingMaxAbs);
     const int ct = rec.require("t");
     const int cu = rec.require(model.inputs()[0].name);
     for (std::size_t i = 0; i < rec.rows.size(); ++i) {

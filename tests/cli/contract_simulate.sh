@@ -16,6 +16,16 @@ printf 't,tau\n0,0.1\n0.01,0.2\n' >"$tmp/in.csv"
 expect 0 "simulate recorded input" -- "$vnmpc" -q simulate --params paper --y0 0,0,0,0 --input "$tmp/in.csv" --t-end 0.02 --out "$tmp/tube2.csv"
 expect 2 "simulate refuses to overwrite its input" -- "$vnmpc" -q simulate --params paper --y0 0,0,0,0 --input "$tmp/in.csv" --t-end 0.02 --out "$tmp/in.csv"
 grep -q "^t,tau" "$tmp/in.csv" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: input was overwritten"; }
+# An input beyond the recordings' +-1e15 is refused where it stands; so is a half-width that is
+# negative or not a number (before: an interval with lo > hi, the option not named).
+printf 't,tau\n0,0.1\n0.01,-7.7e306\n' >"$tmp/in_big.csv"
+expect 2 "simulate input beyond 1e15" -- "$vnmpc" -q simulate --y0 0,0,0,0 --input "$tmp/in_big.csv" --t-end 0.02 --out "$tmp/bad.csv"
+grep -q "in_big.csv:3:6: expected a number within" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: input limit names file:line:col: $(cat "$tmp/err")"; }
+for e in -1 nan; do
+  expect 2 "simulate --input-uncertainty $e" -- "$vnmpc" -q simulate --y0 0,0,0,0 --input "$tmp/in.csv" --input-uncertainty "$e" --t-end 0.02 --out "$tmp/bad.csv"
+  grep -q -- "--input-uncertainty" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --input-uncertainty $e named: $(cat "$tmp/err")"; }
+done
+[ ! -e "$tmp/bad.csv" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: refused input wrote output"; }
 expect 1 "simulate that cannot be validated" -- "$vnmpc" -q simulate --params paper --y0 0,0,0,0 --tau -8.05:8.05 --t-end 0.1 --out "$tmp/tube3.csv"
 grep -q "validation failed" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: exit 1 says why"; }
 expect 2 "bench unknown problem" -- "$vnmpc" bench --only B9
