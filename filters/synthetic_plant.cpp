@@ -91,6 +91,9 @@ bool PlantOptions::has(PlantEffect e) const {
 std::vector<std::string> scenario_names() { return {"identification", "a", "b", "c", "d"}; }
 
 SyntheticRecording generate_recording(const std::string& name, const PlantOptions& o) {
+  if (!(o.fs_hz >= PlantOptions::kMinFsHz && o.fs_hz <= PlantOptions::kMaxFsHz)) {
+    throw std::invalid_argument("expected a sampling rate in [1, 20000] Hz");
+  }
   std::mt19937_64 rng(o.seed);
   const Scenario sc = scenario(name, rng);
   SyntheticRecording out;

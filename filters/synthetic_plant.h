@@ -34,7 +34,11 @@ struct PlantOptions {
   std::vector<PlantEffect> effects{PlantEffect::kCoulomb, PlantEffect::kLag,
                                    PlantEffect::kInputNoise, PlantEffect::kJitter};
   bool has(PlantEffect e) const;
+  /// Sampling rate, in [kMinFsHz, kMaxFsHz]: at the top the time stamps' jitter (1e-5 s) stays
+  /// below half a period, so that they increase.
   double fs_hz = 500.0;
+  static constexpr double kMinFsHz = 1.0;
+  static constexpr double kMaxFsHz = 20000.0;
   double encoder_cpr = 8192.0;
   double coulomb_arm = 0.004;        ///< N·m
   double coulomb_pendulum = 0.0001;  ///< N·m

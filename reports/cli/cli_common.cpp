@@ -4,7 +4,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -142,6 +144,57 @@ std::vector<Interval> parse_box(const std::string& text, std::size_t count,
                      " comma-separated components, got " + std::to_string(out.size()));
   }
   return out;
+}
+
+namespace {
+
+// The number a value of a floating-point option spells, if all of it is one (else CLI11's own
+// conversion reports it).
+std::optional<double> option_number(const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size()) return v;
+  } catch (const std::out_of_range&) {
+    return std::numeric_limits<double>::infinity();  // beyond double's range
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+CLI::Validator number_check(const char* name, bool (*accept)(double), const char* expected) {
+  return CLI::Validator(
+      [accept, expected](std::string& text) -> std::string {
+        const std::optional<double> v = option_number(text);
+        if (!v || accept(*v)) return "";
+        return std::string("expected ") + expected + ", got '" + text + "'";
+      },
+      "", name);
+}
+
+void add_finite_checks(CLI::App& app) {
+  static const CLI::Validator finite = number_check(
+      "FINITE", [](double v) { return std::isfinite(v); }, "a finite number");
+  for (CLI::Option* opt : app.get_options()) {
+    if (opt->get_type_name() == "FLOAT") opt->check(finite);
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) add_finite_checks(*sub);
+}
+
+}  // namespace
+
+void require_finite_options(CLI::App& app) { add_finite_checks(app); }
+
+const CLI::Validator& positive_value() {
+  static const CLI::Validator v = number_check(
+      "POSITIVE", [](double x) { return x > 0.0; }, "a positive number");
+  return v;
+}
+
+const CLI::Validator& non_negative_value() {
+  static const CLI::Validator v = number_check(
+      "NONNEGATIVE", [](double x) { return x >= 0.0; }, "a number >= 0");
+  return v;
 }
 
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag,

@@ -53,6 +53,15 @@ std::vector<double> model_error_of(const std::string& params_spec, const std::st
 /// --thin-order, --abs-tol, --rel-tol (writing into `options`, which must outlive `app`).
 void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& options);
 
+/// Makes every floating-point option of `app` and of its subcommands refuse a value that is not
+/// a finite number (nan, inf): a parse error naming the option, before any command runs.
+void require_finite_options(CLI::App& app);
+
+/// For options whose default is a sentinel (0 or -1: "from the sidecar", "off", "automatic"):
+/// a value given must be a positive number, or a number >= 0.
+const CLI::Validator& positive_value();
+const CLI::Validator& non_negative_value();
+
 /// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
 /// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.
 std::vector<vnmpc::Interval> parse_box(const std::string& text, std::size_t count,

@@ -251,7 +251,8 @@ Subcommand add_control(CLI::App& root) {
   app->add_option("--time-budget", o->time_budget,
                   "Search budget per step (s; 0: none; the observer's update included; default 0.8 "
                   "Tc, so that a period's work fits it)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   app->add_option("--guide-width", o->guide_width,
                   "Width of the guide's intervals (N*m; 0: points)")
       ->capture_default_str();

@@ -136,11 +136,13 @@ Subcommand add_filter(CLI::App& root) {
   app->add_option("--out", o->out, "Output FILT.csv")->required();
   app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
   app->add_option("--encoder-cpr", o->encoder_cpr,
-                  "Encoder counts per revolution (overrides the sidecar)");
+                  "Encoder counts per revolution (overrides the sidecar)")
+      ->check(positive_value());
   app->add_option("--kt", o->kt,
-                  "Motor torque constant (N*m/A), voltage actuator (overrides the sidecar)");
-  app->add_option("--km", o->km, "Motor back-EMF constant (V*s/rad)");
-  app->add_option("--rm", o->rm, "Motor resistance (Ohm)");
+                  "Motor torque constant (N*m/A), voltage actuator (overrides the sidecar)")
+      ->check(positive_value());
+  app->add_option("--km", o->km, "Motor back-EMF constant (V*s/rad)")->check(non_negative_value());
+  app->add_option("--rm", o->rm, "Motor resistance (Ohm)")->check(positive_value());
   app->add_option("--order", o->pipeline.butter_order, "Butterworth order")->capture_default_str();
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
                   "Butterworth cut-off (Hz); default automatic: min(fs/5, 15), raised while the "

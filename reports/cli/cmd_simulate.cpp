@@ -185,7 +185,8 @@ Subcommand add_simulate(CLI::App& root) {
       ->capture_default_str();
   app->add_option("--control-step", o->control_step,
                   "With --tau: the input takes its own unknown value in the box on each step of "
-                  "this length (s)");
+                  "this length (s)")
+      ->check(positive_value());
   app->add_option("--t-end", o->t_end, "End time (s)")->required();
   app->add_option("--times", o->times,
                   "Also write the enclosure at these times (rows with t_lo = t_hi = t)")

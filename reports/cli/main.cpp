@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
     commands.push_back(add_identify(app));
     commands.push_back(add_control(app));
     commands.push_back(add_coverage(app));
+    require_finite_options(app);
   } catch (const std::exception& e) {
     std::cerr << "vnmpc: internal error while setting up: " << e.what() << '\n';
     return 1;

@@ -45,6 +45,27 @@ expect 2 "unknown flag" -- "$vnmpc" demo --no-such-flag
 expect_one_line "unknown flag"
 expect 2 "missing flag value" -- "$vnmpc" demo --out
 expect_one_line "missing flag value"
+# Every floating-point option refuses nan and inf, and an option whose default is a sentinel
+# ("from the sidecar", "off", "automatic") a value given below it, naming the option; before,
+# these ran with the default and exit 0 (generate --fs -1: a library message, exit 1).
+[ -f "$src/data/scenario_a.csv" ] && cp "$src/data/scenario_a.csv" "$src/data/scenario_a.meta.json" "$tmp/"
+for case in "--cutoff|nan|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
+            "--encoder-cpr|-1|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
+            "--kt|-1|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
+            "--encoder-cpr|nan|identify $tmp/scenario_a.csv --out $tmp/bad" \
+            "--control-step|-1|simulate --y0 0,0,0,0 --tau 0 --t-end 0.02 --out $tmp/bad.csv" \
+            "--times|inf|simulate --y0 0,0,0,0 --tau 0 --t-end 0.02 --out $tmp/bad.csv" \
+            "--time-budget|-1|control --params paper --y0 0,0,0,0 --t-end 0.05 --out $tmp/bad" \
+            "--horizon|1e999|coverage --params paper $tmp/scenario_a.csv" \
+            "--fs|-1|generate --scenario a --out $tmp/bad.csv" \
+            "--fs|1e300|generate --scenario a --out $tmp/bad.csv"; do
+  IFS='|' read -r opt val rest <<<"$case"
+  # shellcheck disable=SC2086
+  expect 2 "$opt $val refused" -- "$vnmpc" -q $rest "$opt" "$val"
+  expect_one_line "$opt $val refused"
+  grep -q -- "$opt: expected" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: $opt $val: the option named: $(cat "$tmp/err")"; }
+  [ ! -e "$tmp/bad.csv" ] && [ ! -e "$tmp/bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: $opt $val wrote output"; }
+done
 
 expect 0 "demo runs" -- "$vnmpc" --quiet demo --out "$tmp/demo" ${VNMPC_CONTRACT_QUICK:+--quick}
 [ -s "$tmp/demo/report.md" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: demo wrote report.md"; }

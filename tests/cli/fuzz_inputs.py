@@ -163,12 +163,13 @@ def main():
                       ['--model-error', rng.choice([v(), '0.001,' + v(), '1,2,3'])],
                       ['--encoder-cpr', v()], ['--max-pieces', v()]]),
                 ['control', '--params', '@p.json', '--y0', rng.choice(Y0), '--t-end',
-                 rng.choice(['0.03', v()]), '--out', '@run'],
+                 rng.choice(['0.03', v()]), '--out', '@run'] + rng.choice(
+                     [[], ['--time-budget', v()], ['--tc', v()], ['--encoder-cpr', v()]]),
                 ['filter', '@r.csv', '--out', '@o.csv'] + rng.choice(
                     [['--order', v()], ['--cutoff', v()], ['--numtaps', v()], ['--pass', v()],
-                     ['--encoder-cpr', v()]]),
+                     ['--encoder-cpr', v()], ['--kt', v()], ['--km', v()]]),
                 ['generate', '--scenario', rng.choice(['a', 'zz']), '--seed', v(), '--out',
-                 '@g.csv'],
+                 '@g.csv'] + rng.choice([[], ['--fs', v()]]),
                 ['dsp', 'differentiator', '--numtaps', v(), '--fs', v(), '--pass', v(), '--stop',
                  v()]])
             files = {'p.json': point, 'r.csv': head(recording, 200), 'r.meta.json': meta}

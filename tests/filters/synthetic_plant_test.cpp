@@ -4,6 +4,7 @@
 #include "filters/synthetic_plant.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <gtest/gtest.h>
 
@@ -25,6 +26,20 @@ TEST(SyntheticPlant, TrueParametersLieInTheTable1BoxesAndDependOnTheSeed) {
   EXPECT_EQ(recording_csv(ra.recording),
             recording_csv(generate_recording("a", a).recording));  // deterministic
   EXPECT_THROW(generate_recording("z", a), std::invalid_argument);
+}
+
+TEST(SyntheticPlant, RefusesSamplingRatesOutsideItsRange) {
+  // At 20 kHz the jittered time stamps still increase; a rate that is not a number, negative or
+  // beyond it is refused instead of giving one sample (or a vector of a negative size).
+  PlantOptions o;
+  o.fs_hz = PlantOptions::kMaxFsHz;
+  const Recording r = generate_recording("b", o).recording;
+  ASSERT_EQ(r.t.size(), 80001u);
+  for (std::size_t i = 1; i < r.t.size(); ++i) ASSERT_GT(r.t[i], r.t[i - 1]) << i;
+  for (double fs : {-1.0, 0.0, 0.5, 20000.5, 1e300, std::nan("")}) {
+    o.fs_hz = fs;
+    EXPECT_THROW(generate_recording("a", o), std::invalid_argument) << fs;
+  }
 }
 
 TEST(SyntheticPlant, PipelineBoundsHoldTheTruth) {
