@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/QR>
 #include <cmath>
 
 #include "model/furuta_pendulum.h"
@@ -52,7 +53,7 @@ LsmiResult lsmi_pendulum(const IdmData& data, const LsmiOptions& options) {
   LsmiResult r;
   r.converged = summary.IsSolutionUsable();
   r.report = summary.BriefReport();
-  r.residuals = static_cast<int>(data.rows.size());
+  r.residuals = problem.NumResidualBlocks();
   for (int j = 0; j < 7; ++j) r.p.push_back(x[j] * scale[j]);
   const double rss = 2.0 * summary.final_cost;
   const int dof = std::max(1, r.residuals - 7);
@@ -61,7 +62,18 @@ LsmiResult lsmi_pendulum(const IdmData& data, const LsmiOptions& options) {
   ceres::Covariance covariance(co);
   std::vector<std::pair<const double*, const double*>> blocks{{x.data(), x.data()}};
   r.std.assign(7, std::nan(""));
-  if (covariance.Compute(blocks, &problem)) {
+  if (r.residuals > 0) {
+    ceres::CRSMatrix crs;
+    problem.Evaluate(ceres::Problem::EvaluateOptions(), nullptr, nullptr, nullptr, &crs);
+    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int i = 0; i < crs.num_rows; ++i) {
+      for (int k = crs.rows[i]; k < crs.rows[i + 1]; ++k) jacobian(i, crs.cols[k]) = crs.values[k];
+    }
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(jacobian);
+    qr.setThreshold(1e-10);
+    r.rank = static_cast<int>(qr.rank());
+  }
+  if (r.rank == 7 && covariance.Compute(blocks, &problem)) {
     double cov[49];
     covariance.GetCovarianceBlock(x.data(), x.data(), cov);
     for (int j = 0; j < 7; ++j) r.std[j] = std::sqrt(cov[j * 7 + j] * rss / dof) * scale[j];

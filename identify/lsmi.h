@@ -19,7 +19,11 @@ struct LsmiResult {
   std::vector<double> p;
   std::vector<double> std;  ///< standard deviations (sigma^2 (J^T J)^-1, sigma^2 = RSS / (N - k))
   double rms_residual = 0.0;
-  int residuals = 0;
+  int residuals = 0;  ///< the IDM rows fitted (the integrated rows are not)
+  /// The numerical rank of the residuals' Jacobian at p, of 7 (column-pivoted QR of the scaled
+  /// unknowns, pivots below 1e-10 of the largest dropped). Below 7 the data do not determine p:
+  /// it stays where the fit began along what they do not see, and std is NaN.
+  int rank = 0;
   bool converged = false;
   std::string report;  ///< Ceres' brief report
 };

@@ -27,6 +27,12 @@ std::string allowance_text(const IntegralAllowance& allowance, const std::vector
          fmt(allowance[w][1], 3);
   return a;
 }
+std::string lsmi_rank_note(const LsmiResult& lsmi) {
+  return "LSMI is rank deficient: its Jacobian has rank " + std::to_string(lsmi.rank) +
+         " of 7 over " + std::to_string(lsmi.residuals) +
+         " rows, so the data do not determine the point (along what they do not see it stays "
+         "where the fit began) and its standard deviations are undefined.";
+}
 }  // namespace
 
 IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
@@ -50,6 +56,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   r.lsmi = lsmi_pendulum(every);
   const LsmiResult& lsmi = r.lsmi;
   progress("identify: LSMI " + lsmi.report);
+  if (lsmi.rank < 7) progress("identify: " + lsmi_rank_note(lsmi));
   // The integrated equations of motion: rows from the angles themselves (after least squares,
   // which fits the IDM rows' centres only).
   // Their allowance: automatic (the centres' smallest one times a margin, on top of the IDM's
@@ -310,6 +317,8 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   lj["parameters"] = lp;
   lj["std"] = ls;
   lj["rms_residual"] = lsmi.rms_residual;
+  lj["rank"] = lsmi.rank;
+  lj["residuals"] = lsmi.residuals;
   // Table 1 layout.
   std::vector<std::vector<std::string>> rows;
   std::ostringstream csv;
@@ -360,6 +369,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                               allowance_text(r.integral_allowance, s.integral.windows) + " N*m") +
                    "."
              : std::string())
+     << (lsmi.rank < 7 ? "\n" + lsmi_rank_note(lsmi) : std::string())
      << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
      << " boxes (" << summary.inside << " inside, " << summary.boundary << " boundary, "
      << summary.outside << " outside); " << data.rows.size() << " IDM rows; contractor "

@@ -38,11 +38,13 @@ awk -F, 'NR == 1 { print; next } { printf "%s,%s,%s,%.17g\n", $1, $2, $3, $4 + 5
 cp "$src/data/identification.meta.json" "$tmp/offset.meta.json"
 expect 1 "identify inconsistent data" -- "$vnmpc" -q identify "$tmp/offset.csv" --out "$tmp/id2" --max-seconds 2 --model-error 0.002,0.0005 --method idm
 grep -q "inconsistent: .*most violated" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: inconsistent names samples: $(cat "$tmp/err")"; }
-# A pendulum at rest: nothing to fit, so least squares' covariance is rank deficient, which
-# Ceres logs through glog whatever its options say. The program keeps standard error its own.
+# A pendulum at rest: nothing to fit, so least squares is rank deficient (Ceres logs it
+# through glog whatever its options say). The program keeps standard error its own...
 awk 'BEGIN { print "t,y1,y3,tau"; for (i = 0; i < 1000; i++) printf "%.3f,0,0,0\n", i * 0.002 }' >"$tmp/rest.csv"
 expect 0 "identify a recording at rest" -- "$vnmpc" -q identify "$tmp/rest.csv" --out "$tmp/id_rest" --method idm --max-seconds 1
 [ ! -s "$tmp/err" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify at rest wrote to standard error: $(head -3 "$tmp/err")"; }
+# ...and the report says least squares did not determine its point.
+grep -q "LSMI is rank deficient: its Jacobian has rank [01] of 7" "$tmp/id_rest/table1.md" && grep -q '"rank": [01],' "$tmp/id_rest/lsmi.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify at rest: the rank deficiency reported"; }
 expect 2 "identify bad model error" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id3" --model-error -1
 expect 2 "identify missing recording" -- "$vnmpc" identify "$tmp/none.csv" --out "$tmp/id4"
 expect 2 "identify bad method" -- "$vnmpc" identify "$src/data/identification.csv" --out "$tmp/id5" --method best

@@ -85,6 +85,9 @@ TEST(Identify, LsmiIsWithinTwoPercentOnTheIdealPlantFrom500HzTo2kHz) {
       const Case c = make_case(seed, true, fs);
       const LsmiResult l = lsmi_pendulum(c.data);
       ASSERT_TRUE(l.converged) << l.report;
+      EXPECT_EQ(l.rank, 7);
+      EXPECT_EQ(l.residuals, static_cast<int>(c.data.rows.size()));
+      for (double s : l.std) EXPECT_TRUE(std::isfinite(s) && s > 0.0);
       double worst = 0.0;
       for (std::size_t j = 0; j < l.p.size(); ++j) {
         const double err = std::fabs(l.p[j] / c.rec.truth.params[j] - 1.0);
@@ -95,6 +98,36 @@ TEST(Identify, LsmiIsWithinTwoPercentOnTheIdealPlantFrom500HzTo2kHz) {
                   static_cast<unsigned long long>(seed), 100 * worst);
     }
   }
+}
+
+TEST(Identify, LsmiSaysItIsRankDeficientWhereTheDataDoNotDetermineThePoint) {
+  // At rest every row's derivative in the parameters is (nearly) zero: least squares "converges"
+  // on whatever point it began from, which is why its rank is reported. The arm held still while
+  // the pendulum swings leaves mu1, mu2 and fv1 out of every row's derivative too.
+  Recording rest;
+  for (int i = 0; i < 2001; ++i) {
+    rest.t.push_back(0.002 * i);
+    rest.y1.push_back(0.0);
+    rest.y3.push_back(0.0);
+    rest.input.push_back(0.0);
+    rest.lines.push_back(i + 2);
+  }
+  IdmData at_rest;
+  append_pendulum_idm(rest, estimate_derivatives(rest), at_rest, true);
+  const LsmiResult l = lsmi_pendulum(at_rest);
+  EXPECT_LE(l.rank, 1);  // at most mug: sin of the reading's half-count offset
+  EXPECT_EQ(l.residuals, static_cast<int>(at_rest.rows.size()));
+  for (double s : l.std) EXPECT_TRUE(std::isnan(s));
+
+  const Case c = make_case(1, true);
+  IdmData pendulum_only;
+  for (IdmRow row : c.data.rows) {
+    row.center[0] = row.center[1] = row.center[4] = 0.0;  // y1, y2 (y1 dot), ddy1
+    pendulum_only.rows.push_back(row);
+  }
+  pendulum_only.param_names = c.data.param_names;
+  const LsmiResult p = lsmi_pendulum(pendulum_only);
+  EXPECT_EQ(p.rank, 4);  // mu3, mu4, mug, fv2
 }
 
 TEST(Identify, ContractorsNeverRemoveTheTruth) {
