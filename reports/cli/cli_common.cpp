@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <numbers>
@@ -162,15 +163,19 @@ std::optional<double> option_number(const std::string& text) {
   return std::nullopt;
 }
 
-CLI::Validator number_check(const char* name, bool (*accept)(double), const char* expected) {
+CLI::Validator number_check(const char* name, std::function<bool(double)> accept,
+                            std::string expected) {
   return CLI::Validator(
-      [accept, expected](std::string& text) -> std::string {
+      [accept = std::move(accept), expected = std::move(expected)](std::string& text) {
         const std::optional<double> v = option_number(text);
-        if (!v || accept(*v)) return "";
-        return std::string("expected ") + expected + ", got '" + text + "'";
+        if (!v || accept(*v)) return std::string();
+        return "expected " + expected + ", got '" + text + "'";
       },
       "", name);
 }
+
+// "2", "0.5", "1e+06": a bound as a user would write it.
+std::string bound_text(double v) { return reports::fmt(v, 6); }
 
 void add_finite_checks(CLI::App& app) {
   static const CLI::Validator finite = number_check(
@@ -195,6 +200,17 @@ const CLI::Validator& non_negative_value() {
   static const CLI::Validator v = number_check(
       "NONNEGATIVE", [](double x) { return x >= 0.0; }, "a number >= 0");
   return v;
+}
+
+CLI::Validator at_least(double lo) {
+  return number_check(
+      "ATLEAST", [lo](double x) { return x >= lo; }, "a number >= " + bound_text(lo));
+}
+
+CLI::Validator within(double lo, double hi) {
+  return number_check(
+      "WITHIN", [lo, hi](double x) { return x >= lo && x <= hi; },
+      "a number in [" + bound_text(lo) + ", " + bound_text(hi) + "]");
 }
 
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag,
@@ -222,7 +238,9 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& fl
 }
 
 void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& options) {
-  app.add_option("--order", options.order, "Taylor order (wide sets)")->capture_default_str();
+  app.add_option("--order", options.order, "Taylor order (wide sets)")
+      ->capture_default_str()
+      ->check(within(2, 40));
   app.add_option("--min-order", options.min_order,
                  "Wide steps take the least order from this one up to --order whose step-size "
                  "rule allows the step the input grid allows, or --order where a reduced order's "
@@ -237,19 +255,24 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
   app.add_option("--thin-order", options.thin_order,
                  "Taylor order for point-like steps (set, parameters and input all thinner than "
                  "1e-6)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(within(2, 40));
   app.add_option("--abs-tol", options.abs_tol, "Local error target per step")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_value());
   app.add_option("--rel-tol", options.rel_tol, "Local error target relative to width")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   app.add_option("--max-step", options.max_step,
                  "Largest step (s); smaller steps carry wide sets further (B4: 0.1 -> 0.002 s "
                  "reaches 0.095 s instead of 0.085 s)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_value());
   app.add_option("--remainder-symbols", options.remainder_symbol_steps,
                  "Keep this many wide steps' worth of remainder as symbols of their own instead "
                  "of wrapping it (0: off; each step adds one symbol per state)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(within(0, 64));
   app.add_option_function<std::string>(
          "--product-symbols",
          [&options](const std::string& v) { options.product_symbols = v == "on"; },
@@ -261,7 +284,8 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
   app.add_option("--input-symbols", options.max_input_symbols,
                  "Keep at most this many input symbols (one per control step with an uncertain "
                  "input); beyond, one is folded into the remainder box")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   app.add_option_function<std::string>(
          "--fold", [&options](const std::string& v) { options.fold_smallest = v == "smallest"; },
          "Which input or remainder symbol to fold when there are too many: the one with the "

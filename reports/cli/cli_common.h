@@ -61,6 +61,9 @@ void require_finite_options(CLI::App& app);
 /// a value given must be a positive number, or a number >= 0.
 const CLI::Validator& positive_value();
 const CLI::Validator& non_negative_value();
+/// A value given must be a number >= lo, or within [lo, hi] (the message names the option).
+CLI::Validator at_least(double lo);
+CLI::Validator within(double lo, double hi);
 
 /// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
 /// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.

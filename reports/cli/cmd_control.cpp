@@ -221,8 +221,12 @@ Subcommand add_control(CLI::App& root) {
   app->add_option("--t-end", o->t_end, "Simulated time (s)")->capture_default_str();
   app->add_option("--out", o->out, "Output folder")->required();
   app->add_option("--np", o->np, "Horizon (control steps)")->capture_default_str();
-  app->add_option("--tc", o->tc, "Control period (s)")->capture_default_str();
-  app->add_option("--tol", o->tol, "Bisection tolerance on the input (N*m)")->capture_default_str();
+  app->add_option("--tc", o->tc, "Control period (s)")
+      ->capture_default_str()
+      ->check(positive_value());
+  app->add_option("--tol", o->tol, "Bisection tolerance on the input (N*m)")
+      ->capture_default_str()
+      ->check(positive_value());
   app->add_option("--threads", o->threads, "Threads for the two halves of a bisection (1 or 2)")
       ->capture_default_str();
   app->add_option("--weights", o->weights,
@@ -247,7 +251,8 @@ Subcommand add_control(CLI::App& root) {
                 "Accept wide safe intervals whose input sensitivity has one sign (eq. 9-10)");
   app->add_option("--max-simulations", o->max_simulations,
                   "Search budget per step (one-period validated simulations)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   app->add_option("--time-budget", o->time_budget,
                   "Search budget per step (s; 0: none; the observer's update included; default 0.8 "
                   "Tc, so that a period's work fits it)")
@@ -255,7 +260,8 @@ Subcommand add_control(CLI::App& root) {
       ->check(non_negative_value());
   app->add_option("--guide-width", o->guide_width,
                   "Width of the guide's intervals (N*m; 0: points)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   app->add_option("--baseline-margin", o->baseline_margin,
                   "Share of each state limit the baseline optimiser keeps free (back-off)")
       ->capture_default_str();

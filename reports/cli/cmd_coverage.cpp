@@ -412,7 +412,8 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("--horizon", o->horizon,
                   "Restart a tube of this length (s) from the measured state every H seconds "
                   "(0: one tube over the recording)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   app->add_flag("--json", o->json, "JSON instead of the Markdown table");
   app->add_option("--png", o->png, "Folder for one figure per recording");
   app->add_option("--model-error", o->model_error,
@@ -444,11 +445,13 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("--max-pieces", o->coverage.max_pieces,
                   "One tube: at most this many pieces of the parameter and initial boxes (the "
                   "pieces whose tubes stop first are cut next, their halves run in parallel)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   app->add_option("--max-seconds", o->coverage.max_seconds,
                   "One tube: no more cuts after this many seconds per recording (the halves of the "
                   "last cuts still run)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_value());
   app->add_option("--checkpoint", o->checkpoint,
                   "One tube, one recording: write the paving to this file (JSON) when it ends and "
                   "at most once a minute as it goes, for --resume")
@@ -461,12 +464,14 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("--horizon-pieces", o->coverage.horizon_pieces,
                   "Horizon mode: cut each restart's tube into at most this many pieces where it "
                   "stops short (1: one tube per restart)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   app->add_option("--restart-every", o->coverage.restart_every,
                   "Horizon mode: restart every this many seconds instead of every horizon (e.g. "
                   "the control period 0.016: overlapping tubes, each sample counted once per tube "
                   "that should reach it)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   app->add_option_function<std::string>(
          "--cut", [o](const std::string& v) { o->coverage.cut_by_share = v == "share"; },
          "How to cut a piece: along the parameter or initial-state component with the largest "
@@ -480,7 +485,8 @@ Subcommand add_coverage(CLI::App& root) {
                   "With --varying-model-error: bound the disturbance's variation over pieces of "
                   "at most this length (s), each with a symbol of its own (the bound grows with "
                   "the length squared; shorter pieces cost time)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   return {app, [o] { return run_coverage(*o); }};
 }
 

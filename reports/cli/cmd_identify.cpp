@@ -147,7 +147,8 @@ Subcommand add_identify(CLI::App& root) {
       ->capture_default_str();
   app->add_option("--model-error-margin", o->model_error_margin,
                   "Margin on the automatic model error")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   app->add_flag("--varying-model-error", o->varying_model_error,
                 "Output error: the model-error torques may vary within each sample period (any "
                 "function within the bounds); default: held per period, like the input");
@@ -155,7 +156,8 @@ Subcommand add_identify(CLI::App& root) {
                   "oe (output error on the angles), idm (inverse dynamics) or both (intersection)")
       ->capture_default_str();
   app->add_option("--oe-seconds", o->oe.max_seconds, "Output-error time limit (s)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_value());
   app->add_option("--oe-windows", o->oe.windows, "Output-error window lengths (s), in order")
       ->delimiter(',');
   app->add_option("--integral-windows", o->integral_windows,
@@ -174,9 +176,12 @@ Subcommand add_identify(CLI::App& root) {
   app->add_option("--precision", o->sivia.precision,
                   "Relative box size below which SIVIA stops bisecting")
       ->capture_default_str();
-  app->add_option("--max-boxes", o->sivia.max_boxes, "SIVIA box limit")->capture_default_str();
+  app->add_option("--max-boxes", o->sivia.max_boxes, "SIVIA box limit")
+      ->capture_default_str()
+      ->check(at_least(1));
   app->add_option("--max-seconds", o->sivia.max_seconds, "SIVIA time limit (s)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_value());
   return {app, [o] { return run_identify(*o); }};
 }
 

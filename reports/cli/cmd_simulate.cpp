@@ -207,7 +207,8 @@ Subcommand add_simulate(CLI::App& root) {
                   "With --input-varies: bound the variation's effect over pieces of at most this "
                   "length (s), each with a value of its own (the bound grows with the length "
                   "squared)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_value());
   return {app, [o] { return run_simulate(*o); }};
 }
 
