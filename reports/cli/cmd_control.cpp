@@ -220,7 +220,9 @@ Subcommand add_control(CLI::App& root) {
       ->required();
   app->add_option("--t-end", o->t_end, "Simulated time (s)")->capture_default_str();
   app->add_option("--out", o->out, "Output folder")->required();
-  app->add_option("--np", o->np, "Horizon (control steps)")->capture_default_str();
+  app->add_option("--np", o->np, "Horizon (control steps)")
+      ->capture_default_str()
+      ->check(within(1, 200));
   app->add_option("--tc", o->tc, "Control period (s)")
       ->capture_default_str()
       ->check(positive_value());

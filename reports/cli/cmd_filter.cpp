@@ -143,15 +143,20 @@ Subcommand add_filter(CLI::App& root) {
       ->check(positive_value());
   app->add_option("--km", o->km, "Motor back-EMF constant (V*s/rad)")->check(non_negative_value());
   app->add_option("--rm", o->rm, "Motor resistance (Ohm)")->check(positive_value());
-  app->add_option("--order", o->pipeline.butter_order, "Butterworth order")->capture_default_str();
+  app->add_option("--order", o->pipeline.butter_order, "Butterworth order")
+      ->capture_default_str()
+      ->check(within(1, 20));
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
                   "Butterworth cut-off (Hz); default automatic: min(fs/5, 15), raised while the "
-                  "readings refute it");
+                  "readings refute it")
+      ->check(non_negative_value());
   app->add_option("--numtaps", o->pipeline.numtaps, "Differentiator taps (odd)")
       ->capture_default_str();
   app->add_option("--pass", o->pipeline.pass_hz,
-                  "Differentiator pass-band edge (Hz); default the cut-off");
-  app->add_option("--stop", o->pipeline.stop_hz, "Differentiator stop-band edge (Hz)");
+                  "Differentiator pass-band edge (Hz); default the cut-off")
+      ->check(non_negative_value());
+  app->add_option("--stop", o->pipeline.stop_hz, "Differentiator stop-band edge (Hz)")
+      ->check(non_negative_value());
   return {app, [o] { return run_filter(*o); }};
 }
 

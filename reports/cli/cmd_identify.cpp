@@ -172,7 +172,8 @@ Subcommand add_identify(CLI::App& root) {
       ->capture_default_str();
   app->add_option("--cutoff", o->pipeline.cutoff_hz,
                   "Butterworth cut-off of the filters (Hz); default automatic: min(fs/5, 15), "
-                  "raised while the readings refute it");
+                  "raised while the readings refute it")
+      ->check(non_negative_value());
   app->add_option("--precision", o->sivia.precision,
                   "Relative box size below which SIVIA stops bisecting")
       ->capture_default_str();
