@@ -207,6 +207,10 @@ CLI::Validator at_least(double lo) {
       "ATLEAST", [lo](double x) { return x >= lo; }, "a number >= " + bound_text(lo));
 }
 
+CLI::Validator accepting(std::function<bool(double)> accept, std::string expected) {
+  return number_check("ACCEPTING", std::move(accept), std::move(expected));
+}
+
 CLI::Validator within(double lo, double hi) {
   return number_check(
       "WITHIN", [lo, hi](double x) { return x >= lo && x <= hi; },
@@ -245,7 +249,9 @@ void add_integrator_options(CLI::App& app, vnmpc::ValidatedIntegratorOptions& op
                  "Wide steps take the least order from this one up to --order whose step-size "
                  "rule allows the step the input grid allows, or --order where a reduced order's "
                  "step is rejected (0: always --order)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(accepting([](double x) { return x == 0.0 || (x >= 2.0 && x <= 40.0); },
+                        "0 (off) or a number in [2, 40]"));
   app.add_option_function<std::string>(
          "--flow", [&options](const std::string& flow) { options.affine = flow == "affine"; },
          "Flow over wide sets: affine (affine forms in the symbols) or mean-value (interval "

@@ -64,6 +64,9 @@ const CLI::Validator& non_negative_value();
 /// A value given must be a number >= lo, or within [lo, hi] (the message names the option).
 CLI::Validator at_least(double lo);
 CLI::Validator within(double lo, double hi);
+/// A value given must be a number that `accept` takes; otherwise "--flag: expected <expected>,
+/// got '<value>'".
+CLI::Validator accepting(std::function<bool(double)> accept, std::string expected);
 
 /// Parses "a,b:c,..." into `count` intervals: each component a decimal number or lo:hi, both
 /// enclosed outward. Throws UsageError naming `flag` on bad syntax or a wrong count.

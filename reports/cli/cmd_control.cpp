@@ -230,7 +230,8 @@ Subcommand add_control(CLI::App& root) {
       ->capture_default_str()
       ->check(positive_value());
   app->add_option("--threads", o->threads, "Threads for the two halves of a bisection (1 or 2)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(within(1, 2));
   app->add_option("--weights", o->weights,
                   "State weights q1,q2,q3,q4, or 'paper' for diag(1000,1000,1000,1000) (default "
                   "0.1,0.01,1000,0.1: see docs/nmpc.md)");
@@ -266,7 +267,8 @@ Subcommand add_control(CLI::App& root) {
       ->check(non_negative_value());
   app->add_option("--baseline-margin", o->baseline_margin,
                   "Share of each state limit the baseline optimiser keeps free (back-off)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(accepting([](double x) { return x >= 0.0 && x < 1.0; }, "a number in [0, 1)"));
   app->add_option("--encoder-cpr", o->encoder_cpr, "Encoder counts per revolution (both joints)")
       ->capture_default_str();
   app->add_flag("!--no-png", o->png, "Do not draw the figures");

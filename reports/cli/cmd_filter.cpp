@@ -1,5 +1,6 @@
 // vnmpc filter and vnmpc dsp: the filters of SPEC §1 on recordings and plain CSV columns.
 
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <numbers>
@@ -151,7 +152,10 @@ Subcommand add_filter(CLI::App& root) {
                   "readings refute it")
       ->check(non_negative_value());
   app->add_option("--numtaps", o->pipeline.numtaps, "Differentiator taps (odd)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(accepting(
+          [](double x) { return x == 0.0 || (x >= 5.0 && x <= 999.0 && std::fmod(x, 2.0) == 1.0); },
+          "0 (automatic) or an odd number in [5, 999]"));
   app->add_option("--pass", o->pipeline.pass_hz,
                   "Differentiator pass-band edge (Hz); default the cut-off")
       ->check(non_negative_value());

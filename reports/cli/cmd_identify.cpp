@@ -159,7 +159,8 @@ Subcommand add_identify(CLI::App& root) {
       ->capture_default_str()
       ->check(positive_value());
   app->add_option("--oe-windows", o->oe.windows, "Output-error window lengths (s), in order")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(positive_value());
   app->add_option("--integral-windows", o->integral_windows,
                   "Tent-kernel lengths (s) of the integrated equations of motion, rows from the "
                   "angles joined to the IDM rows, or none")
@@ -176,7 +177,8 @@ Subcommand add_identify(CLI::App& root) {
       ->check(non_negative_value());
   app->add_option("--precision", o->sivia.precision,
                   "Relative box size below which SIVIA stops bisecting")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(accepting([](double x) { return x > 0.0 && x < 1.0; }, "a number in (0, 1)"));
   app->add_option("--max-boxes", o->sivia.max_boxes, "SIVIA box limit")
       ->capture_default_str()
       ->check(at_least(1));
