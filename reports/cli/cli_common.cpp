@@ -1,11 +1,11 @@
 #include "reports/cli/cli_common.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <iostream>
-#include <limits>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -150,17 +150,13 @@ std::vector<Interval> parse_box(const std::string& text, std::size_t count,
 namespace {
 
 // The number a value of a floating-point option spells, if all of it is one (else CLI11's own
-// conversion reports it).
+// conversion reports it): beyond double's range it is +-inf, below it 0 or a subnormal number.
 std::optional<double> option_number(const std::string& text) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used == text.size()) return v;
-  } catch (const std::out_of_range&) {
-    return std::numeric_limits<double>::infinity();  // beyond double's range
-  } catch (const std::exception&) {
-  }
-  return std::nullopt;
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text[0]))) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size()) return std::nullopt;
+  return v;
 }
 
 CLI::Validator number_check(const char* name, std::function<bool(double)> accept,

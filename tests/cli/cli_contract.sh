@@ -66,6 +66,8 @@ for case in "--cutoff|nan|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
   grep -q -- "$opt: expected" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: $opt $val: the option named: $(cat "$tmp/err")"; }
   [ ! -e "$tmp/bad.csv" ] && [ ! -e "$tmp/bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: $opt $val wrote output"; }
 done
+# A subnormal number is finite: it passes the check (std::stod would have called it out of range).
+expect 0 "a subnormal option value is a number" -- "$vnmpc" -q simulate --y0 0,0,0,0 --tau 0 --t-end 0.02 --rel-tol 1e-320 --out "$tmp/subnormal.csv"
 
 expect 0 "demo runs" -- "$vnmpc" --quiet demo --out "$tmp/demo" ${VNMPC_CONTRACT_QUICK:+--quick}
 [ -s "$tmp/demo/report.md" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: demo wrote report.md"; }
