@@ -173,18 +173,17 @@ CLI::Validator number_check(const char* name, std::function<bool(double)> accept
 // "2", "0.5", "1e+06": a bound as a user would write it.
 std::string bound_text(double v) { return reports::fmt(v, 6); }
 
-void add_finite_checks(CLI::App& app) {
+}  // namespace
+
+void require_finite_options(CLI::App& app) {
   static const CLI::Validator finite = number_check(
       "FINITE", [](double v) { return std::isfinite(v); }, "a finite number");
   for (CLI::Option* opt : app.get_options()) {
     if (opt->get_type_name() == "FLOAT") opt->check(finite);
   }
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) add_finite_checks(*sub);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    require_finite_options(*sub);
 }
-
-}  // namespace
-
-void require_finite_options(CLI::App& app) { add_finite_checks(app); }
 
 const CLI::Validator& positive_value() {
   static const CLI::Validator v = number_check(

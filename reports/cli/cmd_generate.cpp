@@ -7,7 +7,6 @@
 #include "filters/synthetic_plant.h"
 #include "reports/cli/cli_common.h"
 #include "reports/output_files.h"
-#include "reports/tables.h"
 
 namespace vnmpc::cli {
 
@@ -27,10 +26,6 @@ int run_generate(const GenerateOptions& o) {
   }
   if (o.out.size() < 5 || o.out.substr(o.out.size() - 4) != ".csv")
     throw UsageError("--out: expected a .csv path");
-  if (!(o.plant.fs_hz >= PlantOptions::kMinFsHz && o.plant.fs_hz <= PlantOptions::kMaxFsHz)) {
-    throw UsageError("--fs: expected a sampling rate in [1, 20000] Hz, got " +
-                     reports::fmt(o.plant.fs_hz, 6));
-  }
   PlantOptions plant = o.plant;
   if (!o.effects.empty()) {
     plant.effects.clear();
@@ -74,7 +69,9 @@ Subcommand add_generate(CLI::App& root) {
          "--effects", o->effects,
          "Plant effects on (comma list of coulomb,lag,input-noise,jitter, or none); default all")
       ->delimiter(',');
-  app->add_option("--fs", o->plant.fs_hz, "Sampling rate (Hz)")->capture_default_str();
+  app->add_option("--fs", o->plant.fs_hz, "Sampling rate (Hz)")
+      ->capture_default_str()
+      ->check(within(PlantOptions::kMinFsHz, PlantOptions::kMaxFsHz));
   return {app, [o] { return run_generate(*o); }};
 }
 

@@ -45,10 +45,6 @@ int run_simulate(const SimulateOptions& o) {
   if (!(o.t_end > 0.0)) throw UsageError("--t-end: expected a positive end time in seconds");
   if (o.tau.empty() == o.input.empty()) throw UsageError("give exactly one of --tau and --input");
   if (const std::string why = o.integrator.validate(); !why.empty()) throw UsageError(why);
-  if (!(o.input_uncertainty >= 0.0 && o.input_uncertainty <= kRecordingMaxAbs)) {
-    throw UsageError("--input-uncertainty: expected a half-width in [0, 1e15] N*m, got " +
-                     reports::fmt(o.input_uncertainty, 6));
-  }
 
   // The input as segments [t_j, t_{j+1}) with one unknown value each in its box.
   std::vector<double> seg_end;
@@ -182,7 +178,8 @@ Subcommand add_simulate(CLI::App& root) {
   app->add_option("--input", o->input, "Recorded piecewise-constant input: CSV with columns t,tau");
   app->add_option("--input-uncertainty", o->input_uncertainty,
                   "Half-width added to recorded inputs (N*m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(within(0, kRecordingMaxAbs));
   app->add_option("--control-step", o->control_step,
                   "With --tau: the input takes its own unknown value in the box on each step of "
                   "this length (s)")
