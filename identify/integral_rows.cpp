@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "identify/output_error.h"
@@ -15,6 +16,11 @@ std::string IntegralRowOptions::validate() const {
   if (!(margin >= 1.0) || !std::isfinite(margin)) return "integral margin: expected >= 1";
   if (!(allowance_margin >= 1.0) || !std::isfinite(allowance_margin))
     return "integral allowance margin: expected >= 1";
+  for (double a : held_acceleration)
+    if (!(a >= 0.0) || !std::isfinite(a))
+      return "held-input acceleration: expected bounds >= 0 (rad/s^2; 0: automatic)";
+  if (!(held_margin >= 1.0) || !std::isfinite(held_margin))
+    return "held-input acceleration margin: expected >= 1";
   return {};
 }
 
@@ -56,16 +62,22 @@ std::size_t aligned_start(const OeSeries& s, const DerivativeEstimate& est) {
   return std::string::npos;
 }
 
+// Which windows' rows: those whose bounds stand (the filters'), those the input refuted (held), or
+// both.
+enum class RowKinds { kAll, kBand, kHeld };
+
 // The rows; with `filtered_centres`, every angle is the filtered estimate's midpoint and every
 // speed its bound's midpoint (thin: for the automatic allowance, whose centres then carry the
 // filters' smoothing instead of the readings' quantisation noise).
 int append_rows(const Recording& rec, const DerivativeEstimate& est,
                 const IntegralRowOptions& options, IdmData& data,
-                const IntegralAllowance& allowance, bool filtered_centres) {
+                const IntegralAllowance& allowance, const IntegralAllowance& held_allowance,
+                RowKinds kinds, bool filtered_centres, HeldRowsReport* held_report) {
   if (const std::string why = options.validate(); !why.empty())
     throw std::invalid_argument("IntegralRowOptions: " + why);
   if (options.windows.empty()) return 0;
-  if (!allowance.empty() && allowance.size() != options.windows.size())
+  if ((!allowance.empty() && allowance.size() != options.windows.size()) ||
+      (!held_allowance.empty() && held_allowance.size() != options.windows.size()))
     throw std::invalid_argument("expected an allowance per integral window");
   OeProblem problem = pendulum_oe_problem({&rec}, {&est}, {0.0, 0.0});
   if (filtered_centres) {
@@ -121,6 +133,29 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
       refuted_before[i + 1] =
           refuted_before[i] +
           (k0 != std::string::npos && !est.input_check.acceleration_ok(k0 + i) ? 1 : 0);
+    // The held-input motion's acceleration bounds (IntegralRowOptions::held_acceleration): given,
+    // or the margin times the largest second difference the readings allow.
+    std::array<double, 2> held_acc = options.held_acceleration;
+    const bool any_refuted = refuted_before[n] > 0;
+    if (options.held_rows && any_refuted) {
+      for (std::size_t j = 0; j < 2; ++j) {
+        if (held_acc[j] > 0.0) continue;
+        double largest = 0.0;
+        for (std::size_t i = 1; i + 1 < n; ++i) {
+          const Interval h0 = Interval(s.t[i]) - Interval(s.t[i - 1]);
+          const Interval h1 = Interval(s.t[i + 1]) - Interval(s.t[i]);
+          const Interval d2 = ((s.readings[i + 1][j] - s.readings[i][j]) / h1 -
+                               (s.readings[i][j] - s.readings[i - 1][j]) / h0) /
+                              ((h0 + h1) * Interval(0.5));
+          largest = std::max(largest, d2.mag());
+        }
+        held_acc[j] = (Interval(largest) * Interval(options.held_margin)).hi();
+      }
+      if (held_report != nullptr)
+        for (std::size_t j = 0; j < 2; ++j)
+          held_report->acceleration[j] = std::max(held_report->acceleration[j], held_acc[j]);
+    }
+    const double dt_err = rec.meta.time_uncertainty;
     const double m_up = options.margin * (1.0 + 1e-12);
     const double h_mean = (s.t.back() - s.t.front()) / static_cast<double>(n - 1);
     for (std::size_t w = 0; w < options.windows.size(); ++w) {
@@ -131,7 +166,9 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           1, static_cast<std::size_t>(std::llround(options.stride * 2.0 * k)));
       for (std::size_t a = 0; a + 2 * k < n; a += step) {
         const std::size_t m = a + k, b = a + 2 * k;
-        if (refuted_before[b + 1] != refuted_before[a]) continue;
+        const bool held = refuted_before[b + 1] != refuted_before[a];
+        if (held ? !options.held_rows || kinds == RowKinds::kBand : kinds == RowKinds::kHeld)
+          continue;
         const Interval t_l = Interval(s.t[m]) - Interval(s.t[a]);
         const Interval t_r = Interval(s.t[b]) - Interval(s.t[m]);
         const Interval inv_l = Interval(1.0) / t_l, inv_r = Interval(1.0) / t_r;
@@ -152,14 +189,47 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
         // bound at the samples (the filters' band assumption: a motion far below the sampling
         // rate does not peak between samples).
         double d1 = 0.0, d2 = 0.0, a1 = 0.0, a2 = 0.0;
-        for (std::size_t i = a; i <= b; ++i) {
-          d1 = std::max(d1, sp1[i]);
-          d2 = std::max(d2, sp2[i]);
-          a1 = std::max(a1, ac1[i]);
-          a2 = std::max(a2, ac2[i]);
+        // On a held window, the readings widened for the time stamps' uncertainty by the held
+        // speed bound (the series' widening took the filters' speeds, which the input refutes).
+        std::array<double, 2> jitter{0.0, 0.0};
+        if (!held) {
+          for (std::size_t i = a; i <= b; ++i) {
+            d1 = std::max(d1, sp1[i]);
+            d2 = std::max(d2, sp2[i]);
+            a1 = std::max(a1, ac1[i]);
+            a2 = std::max(a2, ac2[i]);
+          }
+          d1 *= m_up, d2 *= m_up;
+          a1 *= m_up, a2 *= m_up;
+        } else {
+          // |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2 on period i, the true angle
+          // difference within the readings' difference widened by 2 |dq_j| dt_err: so
+          // d_j = d0_j / (1 - 2 dt_err / h), d0_j from the readings as the series has them.
+          std::array<double, 2> d{0.0, 0.0};
+          double h_min = std::numeric_limits<double>::infinity();
+          for (std::size_t i = a; i < b; ++i) {
+            const Interval h = period(i);
+            h_min = std::min(h_min, h.lo());
+            for (std::size_t j = 0; j < 2; ++j) {
+              const Interval chord =
+                  (s.readings[i + 1][j] - s.readings[i][j]).mag() / Interval(h.lo()) +
+                  Interval(held_acc[j]) * Interval(h.hi()) * half;
+              d[j] = std::max(d[j], chord.hi());
+            }
+          }
+          const Interval shrink =
+              Interval(1.0) - Interval(2.0) * Interval(dt_err) / Interval(h_min);
+          if (!(shrink.lo() > 0.0)) continue;  // time stamps too uncertain for the periods
+          for (std::size_t j = 0; j < 2; ++j) {
+            d[j] = (Interval(d[j]) / shrink).hi();
+            jitter[j] = (Interval(d[j]) * Interval(dt_err)).hi();
+          }
+          d1 = d[0], d2 = d[1];
+          a1 = held_acc[0] * (1.0 + 1e-12), a2 = held_acc[1] * (1.0 + 1e-12);
         }
-        d1 *= m_up, d2 *= m_up;
-        a1 *= m_up, a2 *= m_up;
+        auto reading = [&](std::size_t i, std::size_t j) {
+          return jitter[j] > 0.0 ? s.readings[i][j] + plus_minus(jitter[j]) : s.readings[i][j];
+        };
         // |g'| and |g''| of the integrands that need speeds: g1 = s c dq1^2, g2 = s dq1 dq2
         // (|s|, |c| <= 1, |s c| <= 1/2; product rule, each factor's derivative bounded apart).
         const double g1p = d2 * d1 * d1 + d1 * a1;
@@ -181,7 +251,7 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
             Interval w(0.0);
             if (i > a) w += omega(i - 1) * period(i - 1) * half;
             if (i < b) w += omega(i) * period(i) * half;
-            acc += w * s.readings[i][static_cast<std::size_t>(joint)];
+            acc += w * reading(i, static_cast<std::size_t>(joint));
           }
           return acc + plus_minus(sum_h3 / 12.0 * accel / tau_min);
         };
@@ -201,10 +271,9 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           for (std::size_t i = a; i < b; ++i) fb[i - a] = omega(i) * (f[i] + f[i + 1]) * half;
           Interval acc(0.0);
           for (std::size_t i = a; i < b; ++i)
-            acc += fb[i - a] *
-                   (Interval(s.readings[i + 1][0].mid()) - Interval(s.readings[i][0].mid()));
+            acc += fb[i - a] * (Interval(reading(i + 1, 0).mid()) - Interval(reading(i, 0).mid()));
           for (std::size_t i = a; i <= b; ++i) {
-            const Interval e = s.readings[i][0] - Interval(s.readings[i][0].mid());
+            const Interval e = reading(i, 0) - Interval(reading(i, 0).mid());
             const Interval c = (i > a ? fb[i - 1 - a] : zero) - (i < b ? fb[i - a] : zero);
             acc += e * c;
           }
@@ -227,9 +296,16 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
         }
         IdmRow arm;
         arm.a.assign(7, zero);
-        arm.a[0] = stieltjes(sn2, d2, 2.0 * d2 * d2 + a2);  // mu1: S[s^2]
-        arm.a[1] = second_difference(s.readings[a][0], s.readings[m][0], s.readings[b][0]);
-        arm.a[2] = second_difference(sn[a], sn[m], sn[b]);  // mu3: D2[sin q2]
+        std::vector<Interval> sn2_held;
+        if (held) {  // the pendulum's functions on the widened readings
+          sn2_held = sn2;
+          for (std::size_t i = a; i <= b; ++i) sn2_held[i] = sqr(sin(reading(i, 1)));
+        }
+        arm.a[0] = stieltjes(held ? sn2_held : sn2, d2, 2.0 * d2 * d2 + a2);  // mu1: S[s^2]
+        arm.a[1] = second_difference(reading(a, 0), reading(m, 0), reading(b, 0));
+        arm.a[2] =
+            held ? second_difference(sin(reading(a, 1)), sin(reading(m, 1)), sin(reading(b, 1)))
+                 : second_difference(sn[a], sn[m], sn[b]);  // mu3: D2[sin q2]
         arm.a[5] = f1;                                      // fv1
         arm.b = -torque;
         arm.equation = 0;
@@ -242,9 +318,14 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
         pend.a[6] = weighted_integral(1, a2);
         pend.b = zero;
         pend.equation = 1;
-        for (IdmRow* row : {&arm, &pend}) {
-          if (!allowance.empty())
-            row->b += plus_minus(allowance[w][static_cast<std::size_t>(row->equation)]) * k_int;
+        std::vector<IdmRow*> rows{&arm};
+        if (!held) rows.push_back(&pend);
+        if (held && held_report != nullptr) ++held_report->rows;
+        for (IdmRow* row : rows) {
+          const IntegralAllowance& eps =
+              held && !held_allowance.empty() ? held_allowance : allowance;
+          if (!eps.empty())
+            row->b += plus_minus(eps[w][static_cast<std::size_t>(row->equation)]) * k_int;
           // Divided by int K: the disturbance torque's integral, |int K w| <= eps int K, becomes
           // the allowance eps of an IDM row.
           for (auto& x : row->a) x = x / k_int;
@@ -268,14 +349,16 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
 
 int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
                                   const IntegralRowOptions& options, IdmData& data,
-                                  const IntegralAllowance& allowance) {
-  return append_rows(rec, est, options, data, allowance, false);
+                                  const IntegralAllowance& allowance,
+                                  const IntegralAllowance& held_allowance, HeldRowsReport* held) {
+  return append_rows(rec, est, options, data, allowance, held_allowance, RowKinds::kAll, false,
+                     held);
 }
 
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,
-                                          IntegralAllowance* centres) {
+                                          IntegralAllowance* centres, bool held) {
   if (recordings.size() != ests.size())
     throw std::invalid_argument("expected one estimate per recording");
   IntegralAllowance out, found;
@@ -285,7 +368,8 @@ IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& r
     one.windows = {length};
     IdmData thin;
     for (std::size_t r = 0; r < recordings.size(); ++r)
-      append_rows(*recordings[r], *ests[r], one, thin, {}, true);
+      append_rows(*recordings[r], *ests[r], one, thin, {}, {},
+                  held ? RowKinds::kHeld : RowKinds::kBand, true, nullptr);
     std::array<double, 2> e{0.0, 0.0};
     if (!thin.rows.empty()) {
       for (auto& row : thin.rows) {
@@ -297,7 +381,7 @@ IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& r
       // fix the scale through mu3) held near their own smallest allowance (5 % above it, the
       // bisection's tolerance being 1 %); with the arm's margin on, p near 0 can meet both.
       e[0] = minimal_model_error(thin, prior, 0, {1.0, 1.0});
-      e[1] = minimal_model_error(thin, prior, 1, {e[0] * 1.05, 1.0});
+      if (!held) e[1] = minimal_model_error(thin, prior, 1, {e[0] * 1.05, 1.0});
     }
     found.push_back(e);
     out.push_back({e[0] * margin, e[1] * margin});

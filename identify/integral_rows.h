@@ -31,6 +31,14 @@
 // bound for the jerk (Bernstein's inequality for a motion band-limited below the cut-off). Both are
 // the filters' own band assumption, no new one; the error terms are about 1e-3 of the coefficients
 // on the bundled data.
+//
+// Held-input windows. Where the recorded input refutes the filters' bounds (InputCheck: a voltage
+// held per sample above the band), the band assumption is wrong, and the arm's row is built
+// without it (IntegralRowOptions::held_rows): its coefficients are readings (D2, and the
+// Stieltjes sum's readings), its input integral is exact for an input held on each period, and
+// the rule's errors take |ddq_j| <= A_j between samples and the speeds the readings' chords allow
+// (a motion smooth within each period, its acceleration jumping at the samples). The pendulum's
+// row needs the speeds themselves and is left out there.
 
 #include <array>
 #include <string>
@@ -51,18 +59,43 @@ struct IntegralRowOptions {
   double margin = 1.5;
   /// The automatic allowance (integral_rows_allowance) is this times the centres' one.
   double allowance_margin = 3.0;
+  /// Windows holding samples whose bounds the recorded input refutes (InputCheck: a voltage held
+  /// per sample above the filters' band) give the arm's row alone, built without the filters:
+  /// its angles are readings, its input integral is exact for a held input, and its rule errors
+  /// need only |dq_j| and |ddq_j| between samples. Those come from an acceleration bound of the
+  /// held-input motion, |ddq_j(t)| <= A_j at every t (a motion whose acceleration jumps at the
+  /// samples, not a band-limited one), and the readings' chords: on a period of length h,
+  /// |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2. The pendulum's row needs products of
+  /// speeds, which these bounds leave too wide to be of use, so those windows give none.
+  bool held_rows = true;
+  /// A_j (rad/s^2, arm and pendulum); 0: automatic, `held_margin` times the largest second
+  /// difference the readings allow (their intervals, quantisation included). An assumption like
+  /// the filters' band, not a proof: the readings cannot see an acceleration that alternates at
+  /// the sampling rate. On scipy simulations driven by a held white-noise voltage the automatic
+  /// bound is 2.4-3.3x the true largest acceleration (docs/identification.md).
+  std::array<double, 2> held_acceleration{0.0, 0.0};
+  double held_margin = 2.0;
   std::string validate() const;
+};
+
+/// What append_pendulum_integral_rows built on held-input windows.
+struct HeldRowsReport {
+  int rows = 0;                              ///< arm rows on windows the input check refuted
+  std::array<double, 2> acceleration{0, 0};  ///< the largest A_j used (rad/s^2)
 };
 
 /// The integrated rows of one filtered recording (equation 0: arm, 1: pendulum), appended to
 /// `data` with `integrated = true` (least squares skips them). `allowance` (may be empty: none)
 /// holds per kernel length of `options.windows` the arm's and the pendulum's allowance (N·m):
-/// each row is widened by it on top of the LP's eps of its equation. Returns the number
-/// appended.
+/// each row is widened by it on top of the LP's eps of its equation; the held-input windows' arm
+/// rows take `held_allowance` instead if given (IntegralRowOptions::held_rows). Returns the number
+/// appended; `held` (may be null) accumulates what the held-input windows gave.
 using IntegralAllowance = std::vector<std::array<double, 2>>;
 int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
                                   const IntegralRowOptions& options, IdmData& data,
-                                  const IntegralAllowance& allowance = {});
+                                  const IntegralAllowance& allowance = {},
+                                  const IntegralAllowance& held_allowance = {},
+                                  HeldRowsReport* held = nullptr);
 
 /// The automatic model-error allowance of the integrated rows, per kernel length (N·m, arm and
 /// pendulum): the smallest allowance for which some parameter of `prior` satisfies the rows
@@ -75,10 +108,13 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
 /// be the short kernels'. A heuristic like every automatic allowance: measured, not proved (on
 /// 12 rich-plant recordings it is at least 0.46 of what the truth needs, per length; hence the
 /// margin of 3; docs/identification.md). `centres` (may be null) receives the allowances before
-/// the margin.
+/// the margin. With `held`, the same for the held-input windows' arm rows alone
+/// (IntegralRowOptions::held_rows; the pendulum's entry 0): they get an allowance of their own,
+/// so a recording whose unmodelled torque is larger (a white-noise voltage through an input
+/// delay) does not loosen the others' rows; without, the rows of the windows whose bounds stand.
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,
-                                          IntegralAllowance* centres = nullptr);
+                                          IntegralAllowance* centres = nullptr, bool held = false);
 
 }  // namespace vnmpc

@@ -9,11 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include "filters/csv_table.h"
 #include "filters/derivative_pipeline.h"
 #include "filters/synthetic_plant.h"
 #include "identify/idm_data.h"
 #include "identify/integral_rows.h"
 #include "identify/lsmi.h"
+#include "identify/polytope_hull.h"
 #include "identify/sivia.h"
 #include "model/furuta_pendulum.h"
 #include "model/parameter_set.h"
@@ -221,14 +223,102 @@ TEST(Identify, RowsStayTrueWhereTheInputBreaksTheFiltersBand) {
     EXPECT_EQ(eps_kept[0], 0.0) << name;
     EXPECT_EQ(eps_kept[1], 0.0) << name;
     // Without the check the 500 Hz white noise's rows exclude the truth (they need 7 mN m on the
-    // arm): the guaranteed box was 1.7x too high in mu2 (docs/identification.md).
+    // arm): the guaranteed box was 1.7x too high in mu2 (docs/identification.md). What is kept
+    // there is the held-input windows' integrated arm rows alone.
     if (std::string(name) == "white_noise_500hz") {
       EXPECT_GT(eps_every[0], 0.003) << name << ": the check has no work";
-      EXPECT_EQ(kept.rows.size(), 0u);
+      EXPECT_EQ(kept.rows.size(), static_cast<std::size_t>(integrated));
+      for (const IdmRow& row : kept.rows) EXPECT_EQ(row.equation, 0);
     }
     if (std::string(name) == "steps_500hz") {
       EXPECT_GT(integrated, 100) << name;
     }
+  }
+}
+
+IntegralRowOptions defaults_of(IntegralRowOptions o) {
+  o.held_acceleration = IntegralRowOptions{}.held_acceleration;
+  return o;
+}
+
+// The held-input windows' arm rows (IntegralRowOptions::held_rows) on the scipy simulations
+// driven by a held voltage, whose filtered bounds break: the automatic acceleration bound lies
+// above the true accelerations, every row holds at the truth with no allowance, and a bound far
+// below the truth's makes rows exclude it. On the 100 Hz white noise, where no other guaranteed
+// row stands, they give a box of the arm's parameters around the truth.
+TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
+  const ParamBox prior = [] {
+    ParamBox p;
+    for (const auto& b : paper_parameters().values) p.push_back(Interval(0.0, 10.0 * b.hi()));
+    return p;
+  }();
+  for (const char* name : {"white_noise_100hz", "white_noise_500hz", "steps_500hz"}) {
+    const std::string path = std::string(VNMPC_FIXTURES) + "/" + name;
+    const Recording rec = load_recording(path + ".csv", "spec");
+    const ParamBox truth = load_parameter_set(path + ".truth.json", FurutaPendulum()).values;
+    std::vector<double> p;
+    for (const Interval& x : truth) p.push_back(x.mid());
+    const CsvTable states = read_csv(path + ".states.csv");
+    std::array<double, 2> largest{0.0, 0.0};
+    const char* columns[2][2] = {{"ddy1_before", "ddy1_after"}, {"ddy3_before", "ddy3_after"}};
+    for (const auto& row : states.rows)
+      for (std::size_t j = 0; j < 2; ++j)
+        for (const char* c : columns[j])
+          largest[j] =
+              std::max(largest[j], std::abs(row[static_cast<std::size_t>(states.column(c))]));
+    const DerivativeEstimate est = estimate_derivatives(rec);
+    IntegralRowOptions io;
+    IdmData rows;
+    HeldRowsReport held;
+    append_pendulum_integral_rows(rec, est, io, rows, {}, {}, &held);
+    const auto eps = needed_eps(rows, p);
+    std::printf(
+        "[figure] %s: %d held-input rows; automatic acceleration bound %.0f, %.0f rad/s^2, %.2fx "
+        "and %.2fx the truth's largest at the samples; needed at the truth %.3g N*m\n",
+        name, held.rows, held.acceleration[0], held.acceleration[1],
+        held.acceleration[0] / largest[0], held.acceleration[1] / largest[1], eps[0]);
+    EXPECT_GT(held.rows, 100) << name;
+    EXPECT_GT(held.acceleration[0], 1.5 * largest[0]) << name;
+    EXPECT_GT(held.acceleration[1], 1.5 * largest[1]) << name;
+    EXPECT_EQ(eps[0], 0.0) << name;
+    // How much the acceleration bound matters: a millionth of the truth's still keeps every row
+    // true here (its error terms lie far below the readings' intervals; a figure, not a claim).
+    io.held_acceleration = {largest[0] / 1e6, largest[1] / 1e6};
+    auto broken = [&](const Recording& r, const IntegralRowOptions& o) {
+      IdmData d;
+      append_pendulum_integral_rows(r, estimate_derivatives(r), o, d);
+      int n = 0;
+      for (const auto& [dist, row] : most_violated(d, p, {0.0, 0.0}, d.rows.size()))
+        n += dist > 0.0 ? 1 : 0;
+      return n;
+    };
+    const int tiny = broken(rec, io);
+    // The mutation: the motor's torque constant claimed 30 % high, so every row's input is
+    // wrong; the truth must then fail some.
+    Recording mutated = rec;
+    mutated.meta.kt *= 1.3;
+    const int wrong_kt = broken(mutated, defaults_of(io));
+    std::printf(
+        "[figure]   rows excluding the truth: %d with a bound of 1e-6 of the truth's, %d with kt "
+        "claimed 30 %% high\n",
+        tiny, wrong_kt);
+    EXPECT_GT(wrong_kt, 10) << name;
+    if (std::string(name) != "white_noise_100hz") continue;
+    // The box: held rows under their own automatic allowance, the exact hull in the prior.
+    const IntegralRowOptions defaults;
+    const IntegralAllowance allowance =
+        integral_rows_allowance({&rec}, {&est}, defaults, prior, nullptr, true);
+    IdmData data;
+    append_pendulum_integral_rows(rec, est, defaults, data, {}, allowance);
+    const ParamBox box = PolytopeHull(data, {0.0, 0.0}).hull(prior);
+    ASSERT_FALSE(box[0].is_empty());
+    std::printf("[figure]   box (width / truth):");
+    for (std::size_t j = 0; j < box.size(); ++j)
+      std::printf(" [%.3g, %.3g] (%.2f)", box[j].lo(), box[j].hi(), box[j].width() / p[j]);
+    std::printf("\n");
+    for (std::size_t j : {0u, 1u, 2u, 5u}) EXPECT_TRUE(box[j].contains(p[j])) << j;
+    EXPECT_LT(box[1].width(), 0.3 * p[1]);  // mu2
+    EXPECT_LT(box[2].width(), 0.3 * p[2]);  // mu3
   }
 }
 

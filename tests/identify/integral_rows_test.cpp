@@ -184,18 +184,25 @@ TEST(IntegralRows, NarrowTheRealQubeBoxThroughTheMotorModel) {
   const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
   const IntegralRowOptions o;
   const IntegralAllowance allowance = integral_rows_allowance(rp, ep, o, prior);
+  // The white-noise files' held-input rows need an allowance of their own: under the falls'
+  // (2.6 mN m) the rows are inconsistent, so the model does not explain those files with it.
+  const IntegralAllowance held = integral_rows_allowance(rp, ep, o, prior, nullptr, true);
   int rows = 0;
-  for (std::size_t i = 0; i < recs.size(); ++i)
-    rows += append_pendulum_integral_rows(recs[i], ests[i], o, data, allowance);
+  IdmData falls_allowance = data;
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    rows += append_pendulum_integral_rows(recs[i], ests[i], o, data, allowance, held);
+    append_pendulum_integral_rows(recs[i], ests[i], o, falls_allowance, allowance);
+  }
+  EXPECT_TRUE(PolytopeHull(falls_allowance, {0.0, 0.0}).hull(prior)[0].is_empty());
   const ParamBox both = PolytopeHull(data, {0.0, 0.0}).hull(prior);
   ASSERT_FALSE(both[0].is_empty()) << "the QUBE rows are inconsistent";
   // The voltage actuator's rows (tau = kt (V - km dq1) / Rm) fix the pendulum group's scale,
   // which the IDM rows alone leave at the prior's bound.
   std::printf(
-      "[figure] QUBE train, %d integrated rows, arm allowance %.3g N*m (0.2 s): upper "
-      "bounds mu2 %.3g -> %.3g, mu3 %.3g -> %.3g, mug %.3g -> %.3g\n",
-      rows, allowance[0][0], idm[1].hi(), both[1].hi(), idm[2].hi(), both[2].hi(), idm[4].hi(),
-      both[4].hi());
+      "[figure] QUBE train, %d integrated rows, arm allowance %.3g N*m (0.2 s; the held-input "
+      "rows' %.3g): upper bounds mu2 %.3g -> %.3g, mu3 %.3g -> %.3g, mug %.3g -> %.3g\n",
+      rows, allowance[0][0], held[0][0], idm[1].hi(), both[1].hi(), idm[2].hi(), both[2].hi(),
+      idm[4].hi(), both[4].hi());
   for (int j : {1, 2, 4})
     EXPECT_LT(both[static_cast<std::size_t>(j)].hi(), 0.1 * idm[static_cast<std::size_t>(j)].hi());
 }
