@@ -27,6 +27,13 @@ std::string allowance_text(const IntegralAllowance& allowance, const std::vector
          fmt(allowance[w][1], 3);
   return a;
 }
+// The held-input rows' allowance: the arm's alone (they have no pendulum row).
+std::string held_text(const IntegralAllowance& allowance, const std::vector<double>& windows) {
+  std::string a;
+  for (std::size_t w = 0; w < allowance.size(); ++w)
+    a += (w > 0 ? "; " : "") + fmt(windows[w], 3) + " s " + fmt(allowance[w][0], 3);
+  return a;
+}
 std::string lsmi_rank_note(const LsmiResult& lsmi) {
   return "LSMI is rank deficient: its Jacobian has rank " + std::to_string(lsmi.rank) +
          " of 7 over " + std::to_string(lsmi.residuals) +
@@ -69,10 +76,15 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
       ep.push_back(&ests[i]);
     }
     r.integral_allowance = integral_rows_allowance(rp, ep, s.integral, prior, &r.integral_centres);
+    bool any_held = false;
+    for (const DerivativeEstimate& e : ests) any_held = any_held || e.input_check.unheld() > 0;
+    if (s.integral.held_rows && any_held)
+      r.held_allowance =
+          integral_rows_allowance(rp, ep, s.integral, prior, &r.held_centres, /*held=*/true);
   }
   for (std::size_t i = 0; i < recs.size(); ++i)
-    r.integral_rows +=
-        append_pendulum_integral_rows(recs[i], ests[i], s.integral, data, r.integral_allowance);
+    r.integral_rows += append_pendulum_integral_rows(
+        recs[i], ests[i], s.integral, data, r.integral_allowance, r.held_allowance, &r.held);
   if (r.integral_rows > 0)
     progress("identify: " + std::to_string(r.integral_rows) + " integrated rows (tent kernels of " +
              windows_text(s.integral.windows) + " s)" +
@@ -81,6 +93,17 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                   : "; their allowance (auto, the centres' smallest times " +
                         fmt(s.integral.allowance_margin, 3) + "), arm, pendulum: " +
                         allowance_text(r.integral_allowance, s.integral.windows) + " N*m"));
+  if (r.held.rows > 0)
+    progress("identify: " + std::to_string(r.held.rows) +
+             " of them on windows whose filtered bounds the input refutes (held-input rows: the "
+             "arm's alone, between samples |ddq1| <= " +
+             fmt(r.held.acceleration[0], 3) + ", |ddq2| <= " + fmt(r.held.acceleration[1], 3) +
+             " rad/s^2" +
+             (r.held_allowance.empty()
+                  ? std::string()
+                  : "; their own allowance (auto), arm: " +
+                        held_text(r.held_allowance, s.integral.windows) + " N*m") +
+             ")");
   // The model-error allowance: the smallest that makes the IDM rows consistent, per equation
   // (each with the other generous), times the margin.
   std::vector<double> needed{0.0, 0.0};
@@ -231,6 +254,23 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
       }
       ij["margin"] = s.integral.allowance_margin;
     }
+    if (r.held.rows > 0) {
+      nlohmann::json hj;
+      hj["rows"] = r.held.rows;
+      hj["acceleration"] = {r.held.acceleration[0], r.held.acceleration[1]};
+      hj["acceleration_mode"] =
+          s.integral.held_acceleration[0] > 0.0 && s.integral.held_acceleration[1] > 0.0 ? "given"
+                                                                                         : "auto";
+      if (!r.held_allowance.empty()) {
+        hj["allowance"] = nlohmann::json::array();
+        for (const auto& a : r.held_allowance) hj["allowance"].push_back(a[0]);
+      }
+      hj["note"] =
+          "arm rows on windows whose filtered bounds the recorded input refutes, sound under "
+          "|ddq_j| <= acceleration[j] (rad/s^2) between samples; allowance: per kernel length, "
+          "arm (N*m)";
+      ij["held_input"] = hj;
+    }
     ij["note"] =
         "equations of motion integrated against tent kernels of these lengths (s); allowance: "
         "per kernel length, arm and pendulum (N*m), on top of eps";
@@ -246,7 +286,19 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
       {"pendulum", tube_error[1]},
       {"note",
        "N*m per joint: the largest allowance the box was identified under (IDM, output error, "
-       "integrated rows), for validated tubes of this box"}};
+       "integrated rows), for validated tubes of this box on recordings whose filtered bounds "
+       "stand"}};
+  // Recordings whose filtered bounds the input refutes were identified under the held-input
+  // rows' own allowance: tubes on such recordings take it.
+  std::vector<double> held_error = tube_error;
+  for (const auto& a : r.held_allowance) held_error[0] = std::max(held_error[0], a[0]);
+  if (!r.held_allowance.empty())
+    sj["disturbance_torque_held_input"] = {
+        {"arm", held_error[0]},
+        {"pendulum", held_error[1]},
+        {"note",
+         "N*m per joint: the same for recordings whose filtered bounds the recorded input "
+         "refutes (a voltage held above the filters' band), with the held-input rows' allowance"}};
   if (oe_ran) {
     nlohmann::json oj;
     oj["status"] = to_string(oe_summary.status);
@@ -369,6 +421,18 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                               allowance_text(r.integral_allowance, s.integral.windows) + " N*m") +
                    "."
              : std::string())
+     << (r.held.rows > 0
+             ? " Of them " + std::to_string(r.held.rows) +
+                   " are held-input rows (the arm's, on windows whose filtered bounds the input "
+                   "refutes), sound if between samples |ddq1| <= " +
+                   fmt(r.held.acceleration[0], 3) +
+                   " and |ddq2| <= " + fmt(r.held.acceleration[1], 3) + " rad/s^2" +
+                   (r.held_allowance.empty()
+                        ? std::string()
+                        : ", with an allowance of their own, arm: " +
+                              held_text(r.held_allowance, s.integral.windows) + " N*m") +
+                   "."
+             : std::string())
      << (lsmi.rank < 7 ? "\n" + lsmi_rank_note(lsmi) : std::string())
      << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
      << " boxes (" << summary.inside << " inside, " << summary.boundary << " boundary, "
@@ -416,6 +480,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   r.needed = needed;
   r.oe_error = oe_error;
   r.tube_error = tube_error;
+  r.tube_error_held = held_error;
   r.sivia_json = sj;
   r.lsmi_json = lj;
   r.table1_md = md.str();

@@ -51,6 +51,9 @@ struct IdentificationResult {
   /// The disturbance torques for tubes of the box (N*m): the largest allowance it was
   /// identified under (IDM, output error, integrated rows).
   std::vector<double> tube_error;
+  /// The same for recordings whose filtered bounds the recorded input refutes: the held-input
+  /// rows' allowance on top (equal to tube_error where there are none).
+  std::vector<double> tube_error_held;
   /// The rows of the equations of motion that can cut `hull` (identify/polytope_hull.h): the
   /// identified set is the parameters of `hull` that satisfy them.
   std::vector<LinearConstraint> constraints;
@@ -61,6 +64,10 @@ struct IdentificationResult {
   int integral_rows = 0;  ///< integrated rows among data.rows
   /// Their automatic allowance (N*m, arm and pendulum; empty: none) and the centres' smallest.
   IntegralAllowance integral_allowance, integral_centres;
+  /// The held-input windows' arm rows (IntegralRowOptions::held_rows): what they gave, and their
+  /// own automatic allowance (N*m, arm; empty: none) and its centres' smallest.
+  HeldRowsReport held;
+  IntegralAllowance held_allowance, held_centres;
   double seconds = 0.0;
 };
 

@@ -35,8 +35,9 @@ void report_input_check(const Recording& rec, const DerivativeEstimate& est) {
            reports::fmt(ic.worst_miss, 3) + " beyond the bound's allowance, the input reaching " +
            reports::fmt(ic.scale, 3) + "), so the speed and acceleration bounds do not hold at " +
            std::to_string(left) + " of " + std::to_string(n) +
-           " samples (misses and their neighbours): no guaranteed row, window or tube starts "
-           "there; least squares keeps them");
+           " samples (misses and their neighbours): no row or tube that needs the filters' "
+           "bounds starts there (identify builds the arm's integrated rows from the readings "
+           "instead); least squares keeps them");
   }
 }
 

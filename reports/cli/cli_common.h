@@ -46,8 +46,11 @@ Subcommand add_coverage(CLI::App& root);
 
 /// The model-error torques (arm, pendulum; N*m) for tubes of a parameter set: `given`
 /// ("a" or "a,b") if not empty, else the ones recorded in the parameter file by identify,
-/// else 0. Throws UsageError for a malformed `given`.
-std::vector<double> model_error_of(const std::string& params_spec, const std::string& given);
+/// else 0. With `held_input`, the torques identify recorded for recordings whose filtered bounds
+/// the input refutes, where it recorded them (else the same). Throws UsageError for a malformed
+/// `given`.
+std::vector<double> model_error_of(const std::string& params_spec, const std::string& given,
+                                   bool held_input = false);
 
 /// The validated integrator's options shared by `simulate` and `bench`: --order, --flow,
 /// --thin-order, --abs-tol, --rel-tol (writing into `options`, which must outlive `app`).

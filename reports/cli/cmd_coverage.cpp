@@ -208,6 +208,7 @@ int run_coverage(const CoverageCliOptions& o) {
   FurutaPendulum model;
   const ParameterSet params = load_parameter_set(o.params, model);
   const std::vector<double> error = model_error_of(o.params, o.model_error);
+  const std::vector<double> error_held = model_error_of(o.params, o.model_error, true);
   CoverageOptions copt = o.coverage;
   copt.horizon = o.horizon;
   // The identified set within the box (the parameter file's constraints): pieces of the box are
@@ -268,9 +269,24 @@ int run_coverage(const CoverageCliOptions& o) {
   nlohmann::json out = {{"recordings", nlohmann::json::array()}};
   for (std::size_t r = 0; r < recs.size(); ++r) {
     const bool vary = o.varying_model_error;
-    const OeProblem problem = y0.empty()
-                                  ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, error, vary)
-                                  : pendulum_oe_problem_from_start({&recs[r]}, y0, error, vary);
+    // A recording whose filtered bounds the input refutes takes the torques identify found for
+    // such recordings (the held-input rows'); if its filters cannot run, the larger ones.
+    bool held = false;
+    if (error_held != error) {
+      try {
+        held = (y0.empty() ? ests[r] : estimate_derivatives(recs[r])).input_check.unheld() > 0;
+      } catch (const std::exception&) {
+        held = true;
+      }
+      if (held)
+        status("coverage: " + recs[r].source +
+               ": its input refutes the filters' bounds, so the tubes take the parameter file's "
+               "held-input disturbance torques, " +
+               reports::fmt(error_held[0], 3) + ", " + reports::fmt(error_held[1], 3) + " N*m");
+    }
+    const std::vector<double>& e = held ? error_held : error;
+    const OeProblem problem = y0.empty() ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, e, vary)
+                                         : pendulum_oe_problem_from_start({&recs[r]}, y0, e, vary);
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
     // Progress: on a terminal one line rewritten in place; in a log a line every 30 s.
@@ -364,7 +380,8 @@ int run_coverage(const CoverageCliOptions& o) {
 
 }  // namespace
 
-std::vector<double> model_error_of(const std::string& params_spec, const std::string& given) {
+std::vector<double> model_error_of(const std::string& params_spec, const std::string& given,
+                                   bool held_input) {
   if (!given.empty()) {
     std::vector<double> e = parse_numbers(given, "--model-error", 1, 2);
     if (e.size() == 1) e.push_back(e[0]);
@@ -384,6 +401,10 @@ std::vector<double> model_error_of(const std::string& params_spec, const std::st
       return {x["arm"].get<double>(), x["pendulum"].get<double>()};
     return {};
   };
+  if (held_input && j.contains("disturbance_torque_held_input")) {
+    auto v = pair_of(j["disturbance_torque_held_input"]);
+    if (!v.empty()) return v;
+  }
   if (j.contains("disturbance_torque")) {
     auto v = pair_of(j["disturbance_torque"]);
     if (!v.empty()) return v;

@@ -302,6 +302,8 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     std::vector<Interval> p;
     std::vector<double> error;
     const PolytopeHull* constraints = nullptr;  // the identified set within the box
+    /// For recordings whose filtered bounds the input refutes (empty: `error`).
+    std::vector<double> error_held;
   };
   // The identified set: the box's parameters that satisfy the rows that can cut it. Pieces of the
   // box are contracted to it (CoverageOptions::parameter_set).
@@ -309,15 +311,17 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
   const PolytopeHull id_set(id_rows, {0.0, 0.0});
   std::vector<Set> sets;
   if (!id.hull.empty())
-    sets.push_back(
-        {"IA (ours)", id.hull, id.tube_error, id.constraints.empty() ? nullptr : &id_set});
+    sets.push_back({"IA (ours)", id.hull, id.tube_error, id.constraints.empty() ? nullptr : &id_set,
+                    id.tube_error_held});
   std::vector<Interval> lsmi;
   for (double v : id.lsmi.p) lsmi.push_back(Interval(v));
-  sets.push_back({"LSMI", lsmi, {0.0, 0.0}});
-  if (!d.qube && !d.quick) sets.push_back({"paper's box", paper_parameters().values, {0.0, 0.0}});
+  sets.push_back({"LSMI", lsmi, {0.0, 0.0}, nullptr, {}});
+  if (!d.qube && !d.quick)
+    sets.push_back({"paper's box", paper_parameters().values, {0.0, 0.0}, nullptr, {}});
   // The real plant is not the point model: the point with the box's disturbance torques.
   if (d.qube && !id.hull.empty() && id.tube_error.size() == 2)
-    sets.push_back({"LSMI + the box's allowance", lsmi, id.tube_error});
+    sets.push_back(
+        {"LSMI + the box's allowance", lsmi, id.tube_error, nullptr, id.tube_error_held});
   CoverageOptions paper_mode;
   paper_mode.max_pieces = d.quick ? 1 : 4;
   paper_mode.max_seconds = 1e9;
@@ -338,6 +342,9 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     for (const Set& set : sets) {
       progress.line("demo: coverage of " + d.validation_names[k] + " by the " + set.name +
                     " tubes");
+      // The disturbance torques the set was identified under for recordings like this one.
+      const std::vector<double>& error =
+          refuted && !set.error_held.empty() ? set.error_held : set.error;
       auto row_of = [&](const std::vector<CoverageResult>& res, double horizon) {
         reports::CoverageRow row;
         row.source = rec.source;
@@ -350,7 +357,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         // Released at rest: angles from the first readings, speeds 0 (the paper's scenarios).
         const std::vector<Interval> y0{Interval(-10.0, 10.0), Interval(0.0), Interval(-10.0, 10.0),
                                        Interval(0.0)};
-        const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, set.error);
+        const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, error);
         CoverageOptions one_tube = paper_mode;
         one_tube.parameter_set = set.constraints;
         paper_row = row_of(coverage(p0, set.p, one_tube), 0.0);
@@ -362,12 +369,12 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         CoverageOptions restarts = horizon_mode;
         restarts.parameter_set = set.constraints;
         if (!refuted) {
-          const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, set.error);
+          const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, error);
           return row_of(coverage(ph, set.p, restarts), 0.16);
         }
         const std::vector<Interval> at_rest{Interval(-10.0, 10.0), Interval(-0.01, 0.01),
                                             Interval(-10.0, 10.0), Interval(-0.01, 0.01)};
-        const OeProblem ph = pendulum_oe_problem_from_start({&rec}, at_rest, set.error);
+        const OeProblem ph = pendulum_oe_problem_from_start({&rec}, at_rest, error);
         CoverageOptions observed = restarts;
         observed.observer = true;
         return row_of(coverage(ph, set.p, observed), 0.16);

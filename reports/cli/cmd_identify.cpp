@@ -48,6 +48,7 @@ struct IdentifyOptions {
   SiviaOptions sivia;
   DerivativePipelineOptions pipeline;
   std::string integral_windows = "0.2,0.3,0.4,0.6,0.8,1.2";
+  std::string held_acceleration = "auto";
 };
 
 int run_identify(IdentifyOptions o) {
@@ -70,6 +71,16 @@ int run_identify(IdentifyOptions o) {
                          : parse_numbers(o.integral_windows, "--integral-windows", 1, 16);
   if (const std::string why = integral.validate(); !why.empty())
     throw UsageError("--integral-windows: expected none or lengths > 0 (s), e.g. 0.2,0.4,0.8");
+  if (o.held_acceleration == "off") {
+    integral.held_rows = false;
+  } else if (o.held_acceleration != "auto") {
+    const std::vector<double> a = parse_numbers(o.held_acceleration, "--held-acceleration", 2, 2);
+    if (!(a[0] > 0.0) || !(a[1] > 0.0))
+      throw UsageError(
+          "--held-acceleration: expected auto, off or two bounds > 0 (rad/s^2), arm "
+          "and pendulum, e.g. 400,600");
+    integral.held_acceleration = {a[0], a[1]};
+  }
   if (o.contractor != "lp" && o.contractor != "rows") {
     throw UsageError("--contractor: expected lp or rows, got '" + o.contractor + "'");
   }
@@ -164,6 +175,12 @@ Subcommand add_identify(CLI::App& root) {
   app->add_option("--integral-windows", o->integral_windows,
                   "Tent-kernel lengths (s) of the integrated equations of motion, rows from the "
                   "angles joined to the IDM rows, or none")
+      ->capture_default_str();
+  app->add_option("--held-acceleration", o->held_acceleration,
+                  "Windows whose filtered bounds the recorded input refutes (a voltage held per "
+                  "sample above the band) give the arm's integrated row alone, sound if between "
+                  "samples |ddq1| <= A1 and |ddq2| <= A2 (rad/s^2): auto (twice the largest "
+                  "second difference the readings allow), A1,A2, or off (no such rows)")
       ->capture_default_str();
   app->add_option("--prior", o->prior,
                   "Prior parameter box (JSON or 'paper'); default [0, 10 x paper upper bounds]");

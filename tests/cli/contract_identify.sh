@@ -55,3 +55,20 @@ expect 2 "identify a cut-off the readings refute" -- "$vnmpc" identify "$src/dat
 expect_one_line "identify a cut-off the readings refute"
 grep -q "identification.csv:[0-9]*:2: the filtered y1 misses the reading by .* raise --cutoff" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: refuted cut-off message: $(cat "$tmp/err")"; }
 [ ! -e "$tmp/id6" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for a refuted cut-off"; }
+# A held white-noise voltage (a scipy simulation): the filters' bounds are refuted at every
+# sample, and the arm's held-input rows are what identifies it; sivia.json states their
+# acceleration bound and the disturbance torques for recordings like it, which coverage takes.
+wn="$src/tests/identify/fixtures/white_noise_100hz.csv"
+expect 0 "identify a held white-noise voltage" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn" --method idm
+grep -q '"held_input"' "$tmp/id_wn/sivia.json" && grep -q '"disturbance_torque_held_input"' "$tmp/id_wn/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json held_input / disturbance_torque_held_input"; }
+grep -q "held-input rows: the arm's alone, between samples |ddq1| <= " "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify says what the held-input rows assume"; }
+expect 0 "coverage of a held white-noise voltage" -- "$vnmpc" coverage --params "$tmp/id_wn/sivia.json" "$wn" --y0=-1:1,-0.01:0.01,-1:1,-0.01:0.01 --horizon 0.16 --max-pieces 1 --json
+grep -q "the tubes take the parameter file's held-input disturbance torques" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage takes the held-input torques: $(head -3 "$tmp/err")"; }
+expect 0 "identify a held white-noise voltage, held-input rows off" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn_off" --method idm --held-acceleration off
+! grep -q '"held_input"' "$tmp/id_wn_off/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --held-acceleration off still built held-input rows"; }
+for bad in 1 -1,5 0,5 x,1 1,2,3; do
+  expect 2 "identify --held-acceleration $bad" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn_bad" --held-acceleration "$bad"
+  expect_one_line "identify --held-acceleration $bad"
+  grep -q -- "--held-acceleration" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --held-acceleration $bad: the message names the option: $(cat "$tmp/err")"; }
+  [ ! -e "$tmp/id_wn_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for --held-acceleration $bad"; }
+done

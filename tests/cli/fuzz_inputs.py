@@ -86,6 +86,10 @@ def main():
     point = json.dumps({'model': 'furuta-pendulum', 'parameters': truth['parameters']}, indent=2)
     box = json.dumps({'model': 'furuta-pendulum', 'parameters': {
         k: [v[0] * 0.98, v[1] * 1.02] for k, v in truth['parameters'].items()}}, indent=2)
+    # A held white-noise voltage (scipy): identify builds the arm's held-input rows on it.
+    fixtures = os.path.join(a.source, 'tests', 'identify', 'fixtures')
+    noise = open(os.path.join(fixtures, 'white_noise_100hz.csv')).read()
+    noise_meta = open(os.path.join(fixtures, 'white_noise_100hz.meta.json')).read()
     # The Quanser files' own reader, where the real recordings sit beside the checkout.
     qube_dir = os.path.join(a.source, '..', 'shared', 'data', 'qube-servo2', 'validation')
     qube = None
@@ -171,8 +175,12 @@ def main():
                 ['generate', '--scenario', rng.choice(['a', 'zz']), '--seed', v(), '--out',
                  '@g.csv'] + rng.choice([[], ['--fs', v()]]),
                 ['dsp', 'differentiator', '--numtaps', v(), '--fs', v(), '--pass', v(), '--stop',
-                 v()]])
-            files = {'p.json': point, 'r.csv': head(recording, 200), 'r.meta.json': meta}
+                 v()],
+                ['identify', '@w.csv', '--out', '@id', '--method', 'idm', '--max-seconds', '1',
+                 '--integral-windows', '0.2', '--held-acceleration',
+                 rng.choice([v(), v() + ',' + v(), 'auto', 'off'])]])
+            files = {'p.json': point, 'r.csv': head(recording, 200), 'r.meta.json': meta,
+                     'w.csv': noise, 'w.meta.json': noise_meta}
         return kind, files, args
 
     def run(folder, args):
