@@ -219,13 +219,12 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& fl
   std::stringstream ss(text);
   std::string part;
   while (std::getline(ss, part, ',')) {
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stod(part, &used));
-      if (used != part.size() || !std::isfinite(out.back())) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      throw UsageError(flag + ": expected a number, got '" + part + "'");
-    }
+    // (strtod, not stod: an underflow such as 1e-320 is a number, 0 or subnormal.)
+    const std::optional<double> v = option_number(part);
+    if (!v) throw UsageError(flag + ": expected a number, got '" + part + "'");
+    if (!std::isfinite(*v))
+      throw UsageError(flag + ": expected a finite number, got '" + part + "'");
+    out.push_back(*v);
   }
   if (out.size() < min_count || out.size() > max_count) {
     throw UsageError(flag + ": expected " +

@@ -68,6 +68,11 @@ for case in "--cutoff|nan|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
 done
 # A subnormal number is finite: it passes the check (std::stod would have called it out of range).
 expect 0 "a subnormal option value is a number" -- "$vnmpc" -q simulate --y0 0,0,0,0 --tau 0 --t-end 0.02 --rel-tol 1e-320 --out "$tmp/subnormal.csv"
+# The same in a list of numbers (--model-error a,b); one beyond double's range is refused.
+expect 0 "a subnormal number in a list is a number" -- "$vnmpc" -q coverage --params paper "$tmp/scenario_a.csv" --model-error 1e-320,0 --max-pieces 1
+expect 2 "an overflowing number in a list" -- "$vnmpc" coverage --params paper "$tmp/scenario_a.csv" --model-error 1e400 --max-pieces 1
+expect_one_line "an overflowing number in a list"
+grep -q -- "--model-error: expected a finite number, got '1e400'" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: overflowing list number message: $(cat "$tmp/err")"; }
 
 expect 0 "demo runs" -- "$vnmpc" --quiet demo --out "$tmp/demo" ${VNMPC_CONTRACT_QUICK:+--quick}
 [ -s "$tmp/demo/report.md" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: demo wrote report.md"; }
