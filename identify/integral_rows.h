@@ -38,7 +38,7 @@
 // Stieltjes sum's readings), its input integral is exact for an input held on each period, and
 // the rule's errors take |ddq_j| <= A_j between samples and the speeds the readings' chords allow
 // (a motion smooth within each period, its acceleration jumping at the samples). The pendulum's
-// row needs the speeds themselves and is left out there.
+// row needs the speeds themselves and the jerks between samples, and is left out there.
 
 #include <array>
 #include <string>
@@ -65,8 +65,10 @@ struct IntegralRowOptions {
   /// need only |dq_j| and |ddq_j| between samples. Those come from an acceleration bound of the
   /// held-input motion, |ddq_j(t)| <= A_j at every t (a motion whose acceleration jumps at the
   /// samples, not a band-limited one), and the readings' chords: on a period of length h,
-  /// |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2. The pendulum's row needs products of
-  /// speeds, which these bounds leave too wide to be of use, so those windows give none.
+  /// |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2. The pendulum's row needs the speeds
+  /// at every sample (its Coriolis products) and, for their rule errors, the jerks between
+  /// samples, which a held input leaves unbounded by the band: those windows give none (not
+  /// built).
   bool held_rows = true;
   /// A_j (rad/s^2, arm and pendulum); 0: automatic, `held_margin` times the largest second
   /// difference the readings allow (their intervals, quantisation included). An assumption like
