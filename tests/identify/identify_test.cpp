@@ -246,12 +246,14 @@ IntegralRowOptions defaults_of(IntegralRowOptions o) {
 // above the true accelerations, every row holds at the truth with no allowance, and a bound far
 // below the truth's makes rows exclude it. On the 100 Hz white noise, where no other guaranteed
 // row stands, they give a box of the arm's parameters around the truth.
+ParamBox ten_times_the_paper() {
+  ParamBox p;
+  for (const auto& b : paper_parameters().values) p.push_back(Interval(0.0, 10.0 * b.hi()));
+  return p;
+}
+
 TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
-  const ParamBox prior = [] {
-    ParamBox p;
-    for (const auto& b : paper_parameters().values) p.push_back(Interval(0.0, 10.0 * b.hi()));
-    return p;
-  }();
+  const ParamBox prior = ten_times_the_paper();
   for (const char* name : {"white_noise_100hz", "white_noise_500hz", "steps_500hz"}) {
     const std::string path = std::string(VNMPC_FIXTURES) + "/" + name;
     const Recording rec = load_recording(path + ".csv", "spec");
@@ -320,6 +322,33 @@ TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
     EXPECT_LT(box[1].width(), 0.3 * p[1]);  // mu2
     EXPECT_LT(box[2].width(), 0.3 * p[2]);  // mu3
   }
+}
+
+// A model error the model lacks (tests/identify/fixtures/disturbed_100hz: +-10 mN m on the arm,
+// switching sign 3 times inside every 10 ms period, on a held white-noise voltage): the held-input
+// rows' automatic allowance keeps the truth, which needs some allowance without it.
+TEST(Identify, HeldInputRowsKeepTheTruthUnderTheirAllowanceWithAModelError) {
+  const std::string path = std::string(VNMPC_FIXTURES) + "/disturbed_100hz";
+  const Recording rec = load_recording(path + ".csv", "spec");
+  std::vector<double> p;
+  for (const Interval& x : load_parameter_set(path + ".truth.json", FurutaPendulum()).values)
+    p.push_back(x.mid());
+  const DerivativeEstimate est = estimate_derivatives(rec);
+  const IntegralRowOptions io;
+  const IntegralAllowance allowance =
+      integral_rows_allowance({&rec}, {&est}, io, ten_times_the_paper(), nullptr, true);
+  IdmData bare, with;
+  HeldRowsReport held;
+  append_pendulum_integral_rows(rec, est, io, bare);
+  append_pendulum_integral_rows(rec, est, io, with, {}, allowance, &held);
+  const auto bare_eps = needed_eps(bare, p), eps = needed_eps(with, p);
+  std::printf(
+      "[figure] disturbed_100hz: %d held-input rows; their allowance %.3g N*m (0.2 s kernels) to "
+      "%.3g (1.2 s); the truth needs %.3g N*m without it, %.3g with it\n",
+      held.rows, allowance.front()[0], allowance.back()[0], bare_eps[0], eps[0]);
+  EXPECT_GT(held.rows, 100);
+  EXPECT_GT(bare_eps[0], 0.0);
+  EXPECT_EQ(eps[0], 0.0);
 }
 
 TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {
