@@ -311,17 +311,46 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
         arm.equation = 0;
         IdmRow pend;
         pend.a.assign(7, zero);
-        pend.a[0] = -kernel_integral(g1, g1p, g1pp);
-        pend.a[2] = stieltjes(cs, d2, d2 * d2 + a2) + kernel_integral(g2, g2p, g2pp);
-        pend.a[3] = second_difference(s.readings[a][1], s.readings[m][1], s.readings[b][1]);
-        pend.a[4] = kernel_integral(sn, d2, d2 * d2 + a2);
+        if (!held) {
+          pend.a[0] = -kernel_integral(g1, g1p, g1pp);
+          pend.a[2] = stieltjes(cs, d2, d2 * d2 + a2) + kernel_integral(g2, g2p, g2pp);
+          pend.a[3] = second_difference(s.readings[a][1], s.readings[m][1], s.readings[b][1]);
+          pend.a[4] = kernel_integral(sn, d2, d2 * d2 + a2);
+        } else {
+          // The speed products enclosed over each period instead of by the trapezoid (whose
+          // error needs jerks): on period i, dq_j(t) lies in (q_j(t_i+1) - q_j(t_i)) / h +- A_j h/2
+          // and q2(t) within A2 h^2 / 8 of the chord, so int_i K g lies in int_i K times the
+          // hull of g over the period (K >= 0).
+          Interval c1(0.0), c2(0.0);
+          for (std::size_t i = a; i < b; ++i) {
+            const Interval h = period(i);
+            const Interval ki = h * half * (kernel(i) + kernel(i + 1));
+            auto speed = [&](std::size_t j) {
+              return (reading(i + 1, j) - reading(i, j)) / h +
+                     plus_minus((Interval(held_acc[j]) * Interval(h.hi()) * half).hi());
+            };
+            const Interval q2 =
+                hull(reading(i, 1), reading(i + 1, 1)) +
+                plus_minus((Interval(held_acc[1]) * sqr(Interval(h.hi())) / Interval(8.0)).hi());
+            const Interval v1 = speed(0), v2 = speed(1), sq = sin(q2);
+            c1 += ki * (sin(Interval(2.0) * q2) * half * sqr(v1));
+            c2 += ki * (sq * v1 * v2);
+          }
+          std::vector<Interval> sn_h(sn), cs_h(cs);
+          for (std::size_t i = a; i <= b; ++i) {
+            sn_h[i] = sin(reading(i, 1));
+            cs_h[i] = cos(reading(i, 1));
+          }
+          pend.a[0] = -c1;
+          pend.a[2] = stieltjes(cs_h, d2, d2 * d2 + a2) + c2;
+          pend.a[3] = second_difference(reading(a, 1), reading(m, 1), reading(b, 1));
+          pend.a[4] = kernel_integral(sn_h, d2, d2 * d2 + a2);
+        }
         pend.a[6] = weighted_integral(1, a2);
         pend.b = zero;
         pend.equation = 1;
-        std::vector<IdmRow*> rows{&arm};
-        if (!held) rows.push_back(&pend);
-        if (held && held_report != nullptr) ++held_report->rows;
-        for (IdmRow* row : rows) {
+        if (held && held_report != nullptr) held_report->rows += 2;
+        for (IdmRow* row : {&arm, &pend}) {
           const IntegralAllowance& eps =
               held && !held_allowance.empty() ? held_allowance : allowance;
           if (!eps.empty())
@@ -381,7 +410,7 @@ IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& r
       // fix the scale through mu3) held near their own smallest allowance (5 % above it, the
       // bisection's tolerance being 1 %); with the arm's margin on, p near 0 can meet both.
       e[0] = minimal_model_error(thin, prior, 0, {1.0, 1.0});
-      if (!held) e[1] = minimal_model_error(thin, prior, 1, {e[0] * 1.05, 1.0});
+      e[1] = minimal_model_error(thin, prior, 1, {e[0] * 1.05, 1.0});
     }
     found.push_back(e);
     out.push_back({e[0] * margin, e[1] * margin});

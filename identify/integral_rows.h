@@ -38,7 +38,8 @@
 // Stieltjes sum's readings), its input integral is exact for an input held on each period, and
 // the rule's errors take |ddq_j| <= A_j between samples and the speeds the readings' chords allow
 // (a motion smooth within each period, its acceleration jumping at the samples). The pendulum's
-// row needs the speeds themselves and the jerks between samples, and is left out there.
+// row's speed products, whose trapezoid error would need jerks, are enclosed over each period
+// instead: the speeds within the chords' bounds, the angle within A h^2 / 8 of its chord.
 
 #include <array>
 #include <string>
@@ -60,15 +61,13 @@ struct IntegralRowOptions {
   /// The automatic allowance (integral_rows_allowance) is this times the centres' one.
   double allowance_margin = 3.0;
   /// Windows holding samples whose bounds the recorded input refutes (InputCheck: a voltage held
-  /// per sample above the filters' band) give the arm's row alone, built without the filters:
-  /// its angles are readings, its input integral is exact for a held input, and its rule errors
-  /// need only |dq_j| and |ddq_j| between samples. Those come from an acceleration bound of the
-  /// held-input motion, |ddq_j(t)| <= A_j at every t (a motion whose acceleration jumps at the
-  /// samples, not a band-limited one), and the readings' chords: on a period of length h,
-  /// |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2. The pendulum's row needs the speeds
-  /// at every sample (its Coriolis products) and, for their rule errors, the jerks between
-  /// samples, which a held input leaves unbounded by the band: those windows give none (not
-  /// built).
+  /// per sample above the filters' band) give rows built without the filters: their angles are
+  /// readings, the arm's input integral is exact for a held input, and the rule errors need only
+  /// |dq_j| and |ddq_j| between samples. Those come from an acceleration bound of the held-input
+  /// motion, |ddq_j(t)| <= A_j at every t (a motion whose acceleration jumps at the samples, not
+  /// a band-limited one), and the readings' chords: on a period of length h,
+  /// |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2. The pendulum's speed products are
+  /// enclosed over each period with these bounds (their trapezoid would need jerks).
   bool held_rows = true;
   /// A_j (rad/s^2, arm and pendulum); 0: automatic, `held_margin` times the largest second
   /// difference the readings allow (their intervals, quantisation included). An assumption like
@@ -82,14 +81,14 @@ struct IntegralRowOptions {
 
 /// What append_pendulum_integral_rows built on held-input windows.
 struct HeldRowsReport {
-  int rows = 0;                              ///< arm rows on windows the input check refuted
+  int rows = 0;                              ///< rows (arm and pendulum) on refuted windows
   std::array<double, 2> acceleration{0, 0};  ///< the largest A_j used (rad/s^2)
 };
 
 /// The integrated rows of one filtered recording (equation 0: arm, 1: pendulum), appended to
 /// `data` with `integrated = true` (least squares skips them). `allowance` (may be empty: none)
 /// holds per kernel length of `options.windows` the arm's and the pendulum's allowance (N·m):
-/// each row is widened by it on top of the LP's eps of its equation; the held-input windows' arm
+/// each row is widened by it on top of the LP's eps of its equation; the held-input windows'
 /// rows take `held_allowance` instead if given (IntegralRowOptions::held_rows). Returns the number
 /// appended; `held` (may be null) accumulates what the held-input windows gave.
 using IntegralAllowance = std::vector<std::array<double, 2>>;
@@ -110,8 +109,8 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
 /// be the short kernels'. A heuristic like every automatic allowance: measured, not proved (on
 /// 12 rich-plant recordings it is at least 0.46 of what the truth needs, per length; hence the
 /// margin of 3; docs/identification.md). `centres` (may be null) receives the allowances before
-/// the margin. With `held`, the same for the held-input windows' arm rows alone
-/// (IntegralRowOptions::held_rows; the pendulum's entry 0): they get an allowance of their own,
+/// the margin. With `held`, the same for the held-input windows' rows alone
+/// (IntegralRowOptions::held_rows): they get an allowance of their own,
 /// so a recording whose unmodelled torque is larger (a white-noise voltage through an input
 /// delay) does not loosen the others' rows; without, the rows of the windows whose bounds stand.
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,

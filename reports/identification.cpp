@@ -27,13 +27,6 @@ std::string allowance_text(const IntegralAllowance& allowance, const std::vector
          fmt(allowance[w][1], 3);
   return a;
 }
-// The held-input rows' allowance: the arm's alone (they have no pendulum row).
-std::string held_text(const IntegralAllowance& allowance, const std::vector<double>& windows) {
-  std::string a;
-  for (std::size_t w = 0; w < allowance.size(); ++w)
-    a += (w > 0 ? "; " : "") + fmt(windows[w], 3) + " s " + fmt(allowance[w][0], 3);
-  return a;
-}
 std::string lsmi_rank_note(const LsmiResult& lsmi) {
   return "LSMI is rank deficient: its Jacobian has rank " + std::to_string(lsmi.rank) +
          " of 7 over " + std::to_string(lsmi.residuals) +
@@ -95,14 +88,14 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                         allowance_text(r.integral_allowance, s.integral.windows) + " N*m"));
   if (r.held.rows > 0)
     progress("identify: " + std::to_string(r.held.rows) +
-             " of them on windows whose filtered bounds the input refutes (held-input rows: the "
-             "arm's alone, between samples |ddq1| <= " +
+             " of them on windows whose filtered bounds the input refutes (held-input rows, sound "
+             "if between samples |ddq1| <= " +
              fmt(r.held.acceleration[0], 3) + ", |ddq2| <= " + fmt(r.held.acceleration[1], 3) +
              " rad/s^2" +
              (r.held_allowance.empty()
                   ? std::string()
-                  : "; their own allowance (auto), arm: " +
-                        held_text(r.held_allowance, s.integral.windows) + " N*m") +
+                  : "; their own allowance (auto), arm, pendulum: " +
+                        allowance_text(r.held_allowance, s.integral.windows) + " N*m") +
              ")");
   // The model-error allowance: the smallest that makes the IDM rows consistent, per equation
   // (each with the other generous), times the margin.
@@ -263,12 +256,12 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                                                                                          : "auto";
       if (!r.held_allowance.empty()) {
         hj["allowance"] = nlohmann::json::array();
-        for (const auto& a : r.held_allowance) hj["allowance"].push_back(a[0]);
+        for (const auto& a : r.held_allowance) hj["allowance"].push_back({a[0], a[1]});
       }
       hj["note"] =
-          "arm rows on windows whose filtered bounds the recorded input refutes, sound under "
-          "|ddq_j| <= acceleration[j] (rad/s^2) between samples; allowance: per kernel length, "
-          "arm (N*m)";
+          "integrated rows on windows whose filtered bounds the recorded input refutes, sound "
+          "under |ddq_j| <= acceleration[j] (rad/s^2) between samples; allowance: per kernel "
+          "length, arm and pendulum (N*m)";
       ij["held_input"] = hj;
     }
     ij["note"] =
@@ -291,7 +284,8 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   // Recordings whose filtered bounds the input refutes were identified under the held-input
   // rows' own allowance: tubes on such recordings take it.
   std::vector<double> held_error = tube_error;
-  for (const auto& a : r.held_allowance) held_error[0] = std::max(held_error[0], a[0]);
+  for (const auto& a : r.held_allowance)
+    for (std::size_t e = 0; e < 2; ++e) held_error[e] = std::max(held_error[e], a[e]);
   if (!r.held_allowance.empty())
     sj["disturbance_torque_held_input"] = {
         {"arm", held_error[0]},
@@ -423,14 +417,14 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
              : std::string())
      << (r.held.rows > 0
              ? " Of them " + std::to_string(r.held.rows) +
-                   " are held-input rows (the arm's, on windows whose filtered bounds the input "
-                   "refutes), sound if between samples |ddq1| <= " +
+                   " are held-input rows (on windows whose filtered bounds the input refutes), "
+                   "sound if between samples |ddq1| <= " +
                    fmt(r.held.acceleration[0], 3) +
                    " and |ddq2| <= " + fmt(r.held.acceleration[1], 3) + " rad/s^2" +
                    (r.held_allowance.empty()
                         ? std::string()
-                        : ", with an allowance of their own, arm: " +
-                              held_text(r.held_allowance, s.integral.windows) + " N*m") +
+                        : ", with an allowance of their own, arm, pendulum: " +
+                              allowance_text(r.held_allowance, s.integral.windows) + " N*m") +
                    "."
              : std::string())
      << (lsmi.rank < 7 ? "\n" + lsmi_rank_note(lsmi) : std::string())

@@ -65,7 +65,7 @@ struct IdentificationResult {
   /// Their automatic allowance (N*m, arm and pendulum; empty: none) and the centres' smallest.
   IntegralAllowance integral_allowance, integral_centres;
   /// The held-input windows' arm rows (IntegralRowOptions::held_rows): what they gave, and their
-  /// own automatic allowance (N*m, arm; empty: none) and its centres' smallest.
+  /// own automatic allowance (N*m, arm and pendulum; empty: none) and its centres' smallest.
   HeldRowsReport held;
   IntegralAllowance held_allowance, held_centres;
   double seconds = 0.0;

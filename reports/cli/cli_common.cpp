@@ -36,8 +36,8 @@ void report_input_check(const Recording& rec, const DerivativeEstimate& est) {
            reports::fmt(ic.scale, 3) + "), so the speed and acceleration bounds do not hold at " +
            std::to_string(left) + " of " + std::to_string(n) +
            " samples (misses and their neighbours): no row or tube that needs the filters' "
-           "bounds starts there (identify builds the arm's integrated rows from the readings "
-           "instead); least squares keeps them");
+           "bounds starts there (identify builds integrated rows from the readings instead); "
+           "least squares keeps them");
   }
 }
 

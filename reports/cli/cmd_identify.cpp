@@ -178,9 +178,9 @@ Subcommand add_identify(CLI::App& root) {
       ->capture_default_str();
   app->add_option("--held-acceleration", o->held_acceleration,
                   "Windows whose filtered bounds the recorded input refutes (a voltage held per "
-                  "sample above the band) give the arm's integrated row alone, sound if between "
-                  "samples |ddq1| <= A1 and |ddq2| <= A2 (rad/s^2): auto (twice the largest "
-                  "second difference the readings allow), A1,A2, or off (no such rows)")
+                  "sample above the band) give integrated rows from the readings alone, sound "
+                  "if between samples |ddq1| <= A1 and |ddq2| <= A2 (rad/s^2): auto (twice the "
+                  "largest second difference the readings allow), A1,A2, or off (no such rows)")
       ->capture_default_str();
   app->add_option("--prior", o->prior,
                   "Prior parameter box (JSON or 'paper'); default [0, 10 x paper upper bounds]");

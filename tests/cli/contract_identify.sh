@@ -56,12 +56,12 @@ expect_one_line "identify a cut-off the readings refute"
 grep -q "identification.csv:[0-9]*:2: the filtered y1 misses the reading by .* raise --cutoff" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: refuted cut-off message: $(cat "$tmp/err")"; }
 [ ! -e "$tmp/id6" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for a refuted cut-off"; }
 # A held white-noise voltage (a scipy simulation): the filters' bounds are refuted at every
-# sample, and the arm's held-input rows are what identifies it; sivia.json states their
+# sample, and the held-input rows are what identifies it; sivia.json states their
 # acceleration bound and the disturbance torques for recordings like it, which coverage takes.
 wn="$src/tests/identify/fixtures/white_noise_100hz.csv"
 expect 0 "identify a held white-noise voltage" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn" --method idm
 grep -q '"held_input"' "$tmp/id_wn/sivia.json" && grep -q '"disturbance_torque_held_input"' "$tmp/id_wn/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sivia.json held_input / disturbance_torque_held_input"; }
-grep -q "held-input rows: the arm's alone, between samples |ddq1| <= " "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify says what the held-input rows assume"; }
+grep -q "held-input rows, sound if between samples |ddq1| <= " "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify says what the held-input rows assume"; }
 expect 0 "coverage of a held white-noise voltage" -- "$vnmpc" coverage --params "$tmp/id_wn/sivia.json" "$wn" --y0=-1:1,-0.01:0.01,-1:1,-0.01:0.01 --horizon 0.16 --max-pieces 1 --json
 grep -q "the tubes take the parameter file's held-input disturbance torques" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage takes the held-input torques: $(head -3 "$tmp/err")"; }
 expect 0 "identify a held white-noise voltage, held-input rows off" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn_off" --method idm --held-acceleration off

@@ -224,11 +224,10 @@ TEST(Identify, RowsStayTrueWhereTheInputBreaksTheFiltersBand) {
     EXPECT_EQ(eps_kept[1], 0.0) << name;
     // Without the check the 500 Hz white noise's rows exclude the truth (they need 7 mN m on the
     // arm): the guaranteed box was 1.7x too high in mu2 (docs/identification.md). What is kept
-    // there is the held-input windows' integrated arm rows alone.
+    // there is the held-input windows' integrated rows alone.
     if (std::string(name) == "white_noise_500hz") {
       EXPECT_GT(eps_every[0], 0.003) << name << ": the check has no work";
       EXPECT_EQ(kept.rows.size(), static_cast<std::size_t>(integrated));
-      for (const IdmRow& row : kept.rows) EXPECT_EQ(row.equation, 0);
     }
     if (std::string(name) == "steps_500hz") {
       EXPECT_GT(integrated, 100) << name;
@@ -241,17 +240,17 @@ IntegralRowOptions defaults_of(IntegralRowOptions o) {
   return o;
 }
 
-// The held-input windows' arm rows (IntegralRowOptions::held_rows) on the scipy simulations
-// driven by a held voltage, whose filtered bounds break: the automatic acceleration bound lies
-// above the true accelerations, every row holds at the truth with no allowance, and a bound far
-// below the truth's makes rows exclude it. On the 100 Hz white noise, where no other guaranteed
-// row stands, they give a box of the arm's parameters around the truth.
 ParamBox ten_times_the_paper() {
   ParamBox p;
   for (const auto& b : paper_parameters().values) p.push_back(Interval(0.0, 10.0 * b.hi()));
   return p;
 }
 
+// The held-input windows' rows (IntegralRowOptions::held_rows) on the scipy simulations driven by
+// a held voltage, whose filtered bounds break: the automatic acceleration bound lies above the
+// true accelerations, every row holds at the truth with no allowance, and a wrong motor constant
+// makes rows exclude it. On the 100 Hz white noise, where no other guaranteed row stands, they
+// give a box around the truth.
 TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
   const ParamBox prior = ten_times_the_paper();
   for (const char* name : {"white_noise_100hz", "white_noise_500hz", "steps_500hz"}) {
@@ -283,6 +282,7 @@ TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
     EXPECT_GT(held.acceleration[0], 1.5 * largest[0]) << name;
     EXPECT_GT(held.acceleration[1], 1.5 * largest[1]) << name;
     EXPECT_EQ(eps[0], 0.0) << name;
+    EXPECT_EQ(eps[1], 0.0) << name;
     // How much the acceleration bound matters: a millionth of the truth's still keeps every row
     // true here (its error terms lie far below the readings' intervals; a figure, not a claim).
     io.held_acceleration = {largest[0] / 1e6, largest[1] / 1e6};
@@ -318,9 +318,11 @@ TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
     for (std::size_t j = 0; j < box.size(); ++j)
       std::printf(" [%.3g, %.3g] (%.2f)", box[j].lo(), box[j].hi(), box[j].width() / p[j]);
     std::printf("\n");
-    for (std::size_t j : {0u, 1u, 2u, 5u}) EXPECT_TRUE(box[j].contains(p[j])) << j;
+    for (std::size_t j = 0; j < box.size(); ++j) EXPECT_TRUE(box[j].contains(p[j])) << j;
     EXPECT_LT(box[1].width(), 0.3 * p[1]);  // mu2
     EXPECT_LT(box[2].width(), 0.3 * p[2]);  // mu3
+    EXPECT_LT(box[3].width(), p[3]);        // mu4
+    EXPECT_LT(box[4].width(), 2.0 * p[4]);  // mug
   }
 }
 
@@ -343,12 +345,15 @@ TEST(Identify, HeldInputRowsKeepTheTruthUnderTheirAllowanceWithAModelError) {
   append_pendulum_integral_rows(rec, est, io, with, {}, allowance, &held);
   const auto bare_eps = needed_eps(bare, p), eps = needed_eps(with, p);
   std::printf(
-      "[figure] disturbed_100hz: %d held-input rows; their allowance %.3g N*m (0.2 s kernels) to "
-      "%.3g (1.2 s); the truth needs %.3g N*m without it, %.3g with it\n",
-      held.rows, allowance.front()[0], allowance.back()[0], bare_eps[0], eps[0]);
+      "[figure] disturbed_100hz: %d held-input rows; their arm allowance %.3g N*m (0.2 s "
+      "kernels) to %.3g (1.2 s), pendulum %.3g; the truth needs %.3g, %.3g N*m without it, %.3g, "
+      "%.3g with it\n",
+      held.rows, allowance.front()[0], allowance.back()[0], allowance.front()[1], bare_eps[0],
+      bare_eps[1], eps[0], eps[1]);
   EXPECT_GT(held.rows, 100);
   EXPECT_GT(bare_eps[0], 0.0);
   EXPECT_EQ(eps[0], 0.0);
+  EXPECT_EQ(eps[1], 0.0);
 }
 
 TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {
