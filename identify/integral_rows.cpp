@@ -321,17 +321,25 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           // error needs jerks): on period i, dq_j(t) lies in (q_j(t_i+1) - q_j(t_i)) / h +- A_j h/2
           // and q2(t) within A2 h^2 / 8 of the chord, so int_i K g lies in int_i K times the
           // hull of g over the period (K >= 0).
+          // (On the centres of the automatic allowance, the chords themselves: the midpoint of
+          // a product of wide intervals is biased, and the allowance would grow with A.)
           Interval c1(0.0), c2(0.0);
           for (std::size_t i = a; i < b; ++i) {
             const Interval h = period(i);
             const Interval ki = h * half * (kernel(i) + kernel(i + 1));
             auto speed = [&](std::size_t j) {
-              return (reading(i + 1, j) - reading(i, j)) / h +
-                     plus_minus((Interval(held_acc[j]) * Interval(h.hi()) * half).hi());
+              const Interval chord = (reading(i + 1, j) - reading(i, j)) / h;
+              return filtered_centres
+                         ? chord
+                         : chord +
+                               plus_minus((Interval(held_acc[j]) * Interval(h.hi()) * half).hi());
             };
             const Interval q2 =
-                hull(reading(i, 1), reading(i + 1, 1)) +
-                plus_minus((Interval(held_acc[1]) * sqr(Interval(h.hi())) / Interval(8.0)).hi());
+                filtered_centres
+                    ? (reading(i, 1) + reading(i + 1, 1)) * half
+                    : hull(reading(i, 1), reading(i + 1, 1)) +
+                          plus_minus(
+                              (Interval(held_acc[1]) * sqr(Interval(h.hi())) / Interval(8.0)).hi());
             const Interval v1 = speed(0), v2 = speed(1), sq = sin(q2);
             c1 += ki * (sin(Interval(2.0) * q2) * half * sqr(v1));
             c2 += ki * (sq * v1 * v2);
