@@ -392,6 +392,51 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
                      held);
 }
 
+std::optional<HeldAccelerationMiss> refute_held_acceleration(const Recording& rec,
+                                                             const DerivativeEstimate& est,
+                                                             const std::array<double, 2>& bound) {
+  const std::size_t n = est.t.size();
+  const double dt_err = rec.meta.time_uncertainty;
+  for (int j = 0; j < 2; ++j) {
+    const std::vector<double>& y = j == 0 ? rec.y1 : rec.y3;
+    const double e = j == 0 ? rec.meta.angle_error_y1() : rec.meta.angle_error_y3();
+    const double o = j == 0 ? rec.meta.angle_offset_y1() : rec.meta.angle_offset_y3();
+    auto consecutive = [&](std::size_t k) { return est.index[k] + 1 == est.index[k + 1]; };
+    auto reading = [&](std::size_t k, double widen) {
+      return Interval(y[static_cast<std::size_t>(est.index[k])] + o) + Interval(-e, e) +
+             plus_minus(widen);
+    };
+    // A speed bound for the time stamps' widening: the chords' plus A h / 2, as the rows take it.
+    double d = 0.0, h_min = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k + 1 < n; ++k) {
+      if (!consecutive(k)) continue;
+      const Interval h = Interval(est.t[k + 1]) - Interval(est.t[k]);
+      h_min = std::min(h_min, h.lo());
+      d = std::max(d,
+                   ((reading(k + 1, 0.0) - reading(k, 0.0)).mag() / Interval(h.lo()) +
+                    Interval(bound[static_cast<std::size_t>(j)]) * Interval(h.hi()) * Interval(0.5))
+                       .hi());
+    }
+    if (!(h_min > 2.0 * dt_err)) continue;  // time stamps too uncertain to refute anything
+    const double widen =
+        (Interval(d) / (Interval(1.0) - Interval(2.0) * Interval(dt_err) / Interval(h_min)) *
+         Interval(dt_err))
+            .hi();
+    for (std::size_t k = 1; k + 1 < n; ++k) {
+      if (!consecutive(k - 1) || !consecutive(k)) continue;
+      const Interval h0 = Interval(est.t[k]) - Interval(est.t[k - 1]);
+      const Interval h1 = Interval(est.t[k + 1]) - Interval(est.t[k]);
+      const Interval r0 = reading(k - 1, widen), r1 = reading(k, widen), r2 = reading(k + 1, widen);
+      const Interval d2 = ((r2 - r1) / h1 - (r1 - r0) / h0) / ((h0 + h1) * Interval(0.5));
+      const double least = d2.contains(0.0) ? 0.0 : std::min(std::abs(d2.lo()), std::abs(d2.hi()));
+      if (least > bound[static_cast<std::size_t>(j)])
+        return HeldAccelerationMiss{static_cast<std::size_t>(est.index[k]), j,
+                                    std::nextafter(least, 0.0)};
+    }
+  }
+  return std::nullopt;
+}
+
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,

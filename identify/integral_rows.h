@@ -42,6 +42,7 @@
 // instead: the speeds within the chords' bounds, the angle within A h^2 / 8 of its chord.
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -97,6 +98,20 @@ int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate
                                   const IntegralAllowance& allowance = {},
                                   const IntegralAllowance& held_allowance = {},
                                   HeldRowsReport* held = nullptr);
+
+/// Where the readings refute an acceleration bound of the held-input rows: a sample whose second
+/// difference's interval (the readings' intervals, widened for the time stamps' uncertainty)
+/// lies wholly beyond +-A_j. That difference is a weighted mean of ddq_j over the two periods
+/// around the sample, so |ddq_j| <= A_j cannot hold there. The first such sample, if any
+/// (`sample`: its index in the recording).
+struct HeldAccelerationMiss {
+  std::size_t sample = 0;
+  int joint = 0;          ///< 0: arm (y1), 1: pendulum (y3)
+  double at_least = 0.0;  ///< the mean |ddq_j| the readings prove there (rad/s^2)
+};
+std::optional<HeldAccelerationMiss> refute_held_acceleration(const Recording& rec,
+                                                             const DerivativeEstimate& est,
+                                                             const std::array<double, 2>& bound);
 
 /// The automatic model-error allowance of the integrated rows, per kernel length (N·m, arm and
 /// pendulum): the smallest allowance for which some parameter of `prior` satisfies the rows

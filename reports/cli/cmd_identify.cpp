@@ -93,6 +93,20 @@ int run_identify(IdentifyOptions o) {
     if (o.encoder_cpr > 0.0) rec.meta.encoder_cpr_y1 = rec.meta.encoder_cpr_y3 = o.encoder_cpr;
     DerivativeEstimate est = estimate_derivatives(rec, o.pipeline);
     require_band_check(rec, est);
+    // A given acceleration bound of the held-input rows must not be one the readings refute.
+    if (integral.held_rows && integral.held_acceleration[0] > 0.0 && !integral.windows.empty())
+      if (const auto miss = refute_held_acceleration(rec, est, integral.held_acceleration)) {
+        const std::size_t i = miss->sample;
+        const int line = rec.lines.empty() ? static_cast<int>(i) + 1 : rec.lines[i];
+        throw UsageError(
+            rec.source + ":" + std::to_string(line) + ":" +
+            std::to_string(miss->joint == 0 ? 2 : 3) +
+            ": --held-acceleration: the readings' second difference here proves a mean |" +
+            (miss->joint == 0 ? "ddq1" : "ddq2") + "| of at least " +
+            reports::fmt(miss->at_least, 4) + " rad/s^2 around this sample, above the " +
+            reports::fmt(integral.held_acceleration[static_cast<std::size_t>(miss->joint)], 4) +
+            " given; raise it, or give auto");
+      }
     status("identify: " + path + ": " + std::to_string(est.t.size()) + " samples (" +
            reports::fmt(est.fs, 4) + " Hz, " + std::to_string(est.differentiator.size()) +
            "-tap differentiator)");

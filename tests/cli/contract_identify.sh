@@ -66,6 +66,11 @@ expect 0 "coverage of a held white-noise voltage" -- "$vnmpc" coverage --params 
 grep -q "the tubes take the parameter file's held-input disturbance torques" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage takes the held-input torques: $(head -3 "$tmp/err")"; }
 expect 0 "identify a held white-noise voltage, held-input rows off" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn_off" --method idm --held-acceleration off
 ! grep -q '"held_input"' "$tmp/id_wn_off/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --held-acceleration off still built held-input rows"; }
+# A bound the readings refute (they prove a mean |ddq1| of 30 rad/s^2 there): bad input, named.
+expect 2 "identify --held-acceleration the readings refute" -- "$vnmpc" -q identify "$wn" --out "$tmp/id_wn_low" --held-acceleration 10,10
+expect_one_line "identify --held-acceleration the readings refute"
+grep -q "white_noise_100hz.csv:[0-9]*:[23]: --held-acceleration: the readings' second difference here proves a mean |ddq[12]| of at least" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: refuted --held-acceleration message: $(cat "$tmp/err")"; }
+[ ! -e "$tmp/id_wn_low" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for a refuted --held-acceleration"; }
 for bad in 1 -1,5 0,5 x,1 1,2,3; do
   expect 2 "identify --held-acceleration $bad" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn_bad" --held-acceleration "$bad"
   expect_one_line "identify --held-acceleration $bad"

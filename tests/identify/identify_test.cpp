@@ -283,6 +283,22 @@ TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
     EXPECT_GT(held.acceleration[1], 1.5 * largest[1]) << name;
     EXPECT_EQ(eps[0], 0.0) << name;
     EXPECT_EQ(eps[1], 0.0) << name;
+    // The readings never refute the automatic bound, nor the truth's own. At 100 Hz a bound a
+    // tenth of the truth's is refuted where they prove a mean acceleration above it, never above
+    // the truth's; at 500 Hz one count in a second difference is 1534 rad/s^2, and nothing is.
+    EXPECT_FALSE(refute_held_acceleration(rec, est, held.acceleration)) << name;
+    EXPECT_FALSE(refute_held_acceleration(rec, est, largest)) << name;
+    const auto miss = refute_held_acceleration(rec, est, {largest[0] / 10.0, largest[1] / 10.0});
+    if (std::string(name) == "white_noise_100hz") {
+      ASSERT_TRUE(miss) << name;
+      EXPECT_LE(miss->at_least, largest[static_cast<std::size_t>(miss->joint)]) << name;
+      std::printf(
+          "[figure]   a bound of 1/10 of the truth's: refuted at sample %zu (joint %d, "
+          "%.1f rad/s^2 proved)\n",
+          miss->sample, miss->joint, miss->at_least);
+    } else if (miss) {
+      EXPECT_LE(miss->at_least, largest[static_cast<std::size_t>(miss->joint)]) << name;
+    }
     // How much the acceleration bound matters: a millionth of the truth's still keeps every row
     // true here (its error terms lie far below the readings' intervals; a figure, not a claim).
     io.held_acceleration = {largest[0] / 1e6, largest[1] / 1e6};
