@@ -345,7 +345,8 @@ int run_coverage(const CoverageCliOptions& o) {
                                  {"t_end", row.t_end},
                                  {"pieces", row.pieces},
                                  {"horizon", o.horizon},
-                                 {"seconds", row.seconds}});
+                                 {"seconds", row.seconds},
+                                 {"disturbance_torque", {e[0], e[1]}}});
     if (o.horizon <= 0.0)
       out["recordings"].back()["energy_bound"] = {{"n_t", row.bounded_t},
                                                   {"n_q", row.bounded_q},

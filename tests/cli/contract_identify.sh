@@ -64,6 +64,12 @@ grep -q '"held_input"' "$tmp/id_wn/sivia.json" && grep -q '"disturbance_torque_h
 grep -q "held-input rows, sound if between samples |ddq1| <= " "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify says what the held-input rows assume"; }
 expect 0 "coverage of a held white-noise voltage" -- "$vnmpc" coverage --params "$tmp/id_wn/sivia.json" "$wn" --y0=-1:1,-0.01:0.01,-1:1,-0.01:0.01 --horizon 0.16 --max-pieces 1 --json
 grep -q "the tubes take the parameter file's held-input disturbance torques" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage takes the held-input torques: $(head -3 "$tmp/err")"; }
+python3 - "$tmp/out" "$tmp/id_wn/sivia.json" <<'PY' && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage --json states the held-input torques it took"; }
+import json, sys
+got = json.load(open(sys.argv[1]))['recordings'][0]['disturbance_torque']
+want = json.load(open(sys.argv[2]))['disturbance_torque_held_input']
+sys.exit(0 if got == [want['arm'], want['pendulum']] else 1)
+PY
 expect 0 "identify a held white-noise voltage, held-input rows off" -- "$vnmpc" identify "$wn" --out "$tmp/id_wn_off" --method idm --held-acceleration off
 ! grep -q '"held_input"' "$tmp/id_wn_off/sivia.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --held-acceleration off still built held-input rows"; }
 # A bound the readings refute (they prove a mean |ddq1| of 30 rad/s^2 there): bad input, named.
