@@ -33,10 +33,10 @@
 // on the bundled data.
 //
 // Held-input windows. Where the recorded input refutes the filters' bounds (InputCheck: a voltage
-// held per sample above the band), the band assumption is wrong, and the arm's row is built
-// without it (IntegralRowOptions::held_rows): its coefficients are readings (D2, and the
-// Stieltjes sum's readings), its input integral is exact for an input held on each period, and
-// the rule's errors take |ddq_j| <= A_j between samples and the speeds the readings' chords allow
+// held per sample above the band), the band assumption is wrong, and the rows are built without
+// it (IntegralRowOptions::held_rows): the arm's coefficients are readings (D2, and the Stieltjes
+// sum's readings), its input integral is exact for an input held on each period, and the rule's
+// errors take |ddq_j| <= A_j between samples and the speeds the readings' chords allow
 // (a motion smooth within each period, its acceleration jumping at the samples). The pendulum's
 // row's speed products, whose trapezoid error would need jerks, are enclosed over each period
 // instead: the speeds within the chords' bounds, the angle within A h^2 / 8 of its chord.
@@ -74,7 +74,9 @@ struct IntegralRowOptions {
   /// difference the readings allow (their intervals, quantisation included). An assumption like
   /// the filters' band, not a proof: the readings cannot see an acceleration that alternates at
   /// the sampling rate. On scipy simulations driven by a held white-noise voltage the automatic
-  /// bound is 2.4-3.3x the true largest acceleration (docs/identification.md).
+  /// bound is 3.2-3.6x the true largest acceleration at 100 Hz, 57-69x at 500 Hz (quantisation);
+  /// a given one the readings refute is caught by refute_held_acceleration
+  /// (docs/identification.md).
   std::array<double, 2> held_acceleration{0.0, 0.0};
   double held_margin = 2.0;
   std::string validate() const;
@@ -126,8 +128,9 @@ std::optional<HeldAccelerationMiss> refute_held_acceleration(const Recording& re
 /// margin of 3; docs/identification.md). `centres` (may be null) receives the allowances before
 /// the margin. With `held`, the same for the held-input windows' rows alone
 /// (IntegralRowOptions::held_rows): they get an allowance of their own,
-/// so a recording whose unmodelled torque is larger (a white-noise voltage through an input
-/// delay) does not loosen the others' rows; without, the rows of the windows whose bounds stand.
+/// so a recording whose unmodelled torque is larger (the QUBE's white-noise files need 11.4 mN m
+/// where its falls need 2.6) does not loosen the others' rows; without, the rows of the windows
+/// whose bounds stand.
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,
