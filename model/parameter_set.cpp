@@ -93,6 +93,12 @@ ParameterSet paper_parameters() {
   return set;
 }
 
+std::vector<Interval> default_identification_prior() {
+  std::vector<Interval> prior;
+  for (const Interval& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  return prior;
+}
+
 ParameterSet parse_parameter_set(std::string_view text, const std::string& source,
                                  const OdeModel& model) {
   nlohmann::json doc;

@@ -38,6 +38,10 @@ struct ParameterSet {
 /// Table 1 of the paper (the built-in set `paper`); decimal bounds are enclosed outward.
 ParameterSet paper_parameters();
 
+/// Identification's default prior: every parameter physically non-negative and at most 10 times
+/// the paper's upper bound, [0, 10 hi] (`vnmpc identify` without --prior).
+std::vector<Interval> default_identification_prior();
+
 /// Thrown for a malformed parameter file; what() is "file:line:column: what is wrong".
 class ParameterFileError : public std::invalid_argument {
  public:

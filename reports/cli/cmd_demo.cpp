@@ -247,8 +247,7 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
     ests.push_back(estimate_derivatives(rec));
     require_band_check(rec, ests.back());
   }
-  ParamBox prior;
-  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  const ParamBox prior = default_identification_prior();
   reports::IdentificationSettings settings;
   // Budgets in work, not seconds, so that two runs give the same tables.
   settings.sivia.max_seconds = 1e9;

@@ -114,12 +114,8 @@ int run_identify(IdentifyOptions o) {
     ests.push_back(std::move(est));
   }
   // Prior: all parameters are physically non-negative; default [0, 10 x the paper's upper bounds].
-  ParamBox prior;
-  if (o.prior.empty()) {
-    for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
-  } else {
-    prior = load_parameter_set(o.prior, model).values;
-  }
+  const ParamBox prior =
+      o.prior.empty() ? default_identification_prior() : load_parameter_set(o.prior, model).values;
   IdentificationSettings settings;
   settings.method = o.method;
   settings.auto_error = auto_error;

@@ -429,8 +429,7 @@ TEST(Coverage, PiecesOfTheIdentifiedSetReachFurtherThanPiecesOfItsBoxAndHoldItsT
   const DerivativeEstimate est = estimate_derivatives(id.recording);
   IdmData data;
   append_pendulum_idm(id.recording, est, data);
-  ParamBox prior;
-  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  const ParamBox prior = default_identification_prior();
   const IntegralRowOptions io;
   append_pendulum_integral_rows(id.recording, est, io, data,
                                 integral_rows_allowance({&id.recording}, {&est}, io, prior));

@@ -40,12 +40,6 @@ std::array<double, 2> needed(const IdmData& data, const std::vector<double>& p) 
   return worst;
 }
 
-ParamBox default_prior() {
-  ParamBox prior;
-  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
-  return prior;
-}
-
 TEST(IntegralRows, EveryRowHoldsAtTheTruthOnIdealPlantsFrom100HzTo2kHz) {
   long rows = 0, broken = 0;
   for (double fs : {100.0, 500.0, 1000.0, 2000.0}) {
@@ -109,7 +103,7 @@ TEST(IntegralRows, RichPlantTruthInsideWithTheAutomaticAllowance) {
       const SyntheticRecording r = make_recording("identification", seed, false, fs);
       const DerivativeEstimate est = estimate_derivatives(r.recording);
       const IntegralRowOptions o;
-      const ParamBox prior = default_prior();
+      const ParamBox prior = default_identification_prior();
       IntegralAllowance centres;
       const IntegralAllowance allowance =
           integral_rows_allowance({&r.recording}, {&est}, o, prior, &centres);
@@ -142,7 +136,7 @@ TEST(IntegralRows, BringTheIdealPlantsHullBelowThePapersWidths) {
       const DerivativeEstimate est = estimate_derivatives(r.recording);
       IdmData data;
       append_pendulum_idm(r.recording, est, data);
-      const ParamBox prior = default_prior();
+      const ParamBox prior = default_identification_prior();
       const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
       const IntegralRowOptions o;
       const IntegralAllowance allowance = integral_rows_allowance({&r.recording}, {&est}, o, prior);
@@ -180,7 +174,7 @@ TEST(IntegralRows, NarrowTheRealQubeBoxThroughTheMotorModel) {
     ep.push_back(&ests[i]);
     append_pendulum_idm(recs[i], ests[i], data);
   }
-  const ParamBox prior = default_prior();
+  const ParamBox prior = default_identification_prior();
   const ParamBox idm = PolytopeHull(data, {0.0, 0.0}).hull(prior);
   const IntegralRowOptions o;
   const IntegralAllowance allowance = integral_rows_allowance(rp, ep, o, prior);

@@ -28,8 +28,7 @@ TEST(IdentifiedLoop, TheBoxIdentifiedFromARecordingControlsItsPlantWithProofs) {
   const DerivativeEstimate est = estimate_derivatives(rec.recording);
   IdmData data;
   append_pendulum_idm(rec.recording, est, data);
-  ParamBox prior;
-  for (const auto& b : paper_parameters().values) prior.push_back(Interval(0.0, 10.0 * b.hi()));
+  const ParamBox prior = default_identification_prior();
   const IntegralRowOptions io;
   const IntegralAllowance allowance = integral_rows_allowance({&rec.recording}, {&est}, io, prior);
   append_pendulum_integral_rows(rec.recording, est, io, data, allowance);
