@@ -52,6 +52,30 @@ Interval plus_minus(double e) {
   return Interval(-x.hi(), x.hi());
 }
 
+// The second difference of three readings at t0 < t1 < t2, as a rate (rad/s^2): a weighted mean
+// of the acceleration over [t0, t2], so it bounds the held-input motion's acceleration from below.
+Interval mean_acceleration(double t0, double t1, double t2, const Interval& r0, const Interval& r1,
+                           const Interval& r2) {
+  const Interval h0 = Interval(t1) - Interval(t0), h1 = Interval(t2) - Interval(t1);
+  return ((r2 - r1) / h1 - (r1 - r0) / h0) / ((h0 + h1) * Interval(0.5));
+}
+
+// On a period of length h whose readings differ by `difference`, |dq| <= |difference| / h + A h / 2
+// (the held-input motion, |ddq| <= A).
+double chord_speed_bound(const Interval& difference, const Interval& h, double a) {
+  return ((difference.mag() / Interval(h.lo())) + Interval(a) * Interval(h.hi()) * Interval(0.5))
+      .hi();
+}
+
+// That bound once the readings are widened for the time stamps' uncertainty by the speed itself
+// (the true angle difference within the readings' widened by 2 |dq| dt_err): d0 / (1 - 2 dt_err
+// / h_min), or nothing where the time stamps are too uncertain for the periods.
+std::optional<double> jittered_speed_bound(double d0, double dt_err, double h_min) {
+  const Interval shrink = Interval(1.0) - Interval(2.0) * Interval(dt_err) / Interval(h_min);
+  if (!(shrink.lo() > 0.0)) return std::nullopt;
+  return (Interval(d0) / shrink).hi();
+}
+
 // The estimate's position of a series' first sample (the same samples, in order), or npos.
 std::size_t aligned_start(const OeSeries& s, const DerivativeEstimate& est) {
   const std::size_t n = s.t.size();
@@ -141,14 +165,11 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
       for (std::size_t j = 0; j < 2; ++j) {
         if (held_acc[j] > 0.0) continue;
         double largest = 0.0;
-        for (std::size_t i = 1; i + 1 < n; ++i) {
-          const Interval h0 = Interval(s.t[i]) - Interval(s.t[i - 1]);
-          const Interval h1 = Interval(s.t[i + 1]) - Interval(s.t[i]);
-          const Interval d2 = ((s.readings[i + 1][j] - s.readings[i][j]) / h1 -
-                               (s.readings[i][j] - s.readings[i - 1][j]) / h0) /
-                              ((h0 + h1) * Interval(0.5));
-          largest = std::max(largest, d2.mag());
-        }
+        for (std::size_t i = 1; i + 1 < n; ++i)
+          largest = std::max(largest,
+                             mean_acceleration(s.t[i - 1], s.t[i], s.t[i + 1], s.readings[i - 1][j],
+                                               s.readings[i][j], s.readings[i + 1][j])
+                                 .mag());
         held_acc[j] = (Interval(largest) * Interval(options.held_margin)).hi();
       }
       if (held_report != nullptr)
@@ -202,28 +223,22 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           d1 *= m_up, d2 *= m_up;
           a1 *= m_up, a2 *= m_up;
         } else {
-          // |dq_j(t)| <= |q_j(t_i+1) - q_j(t_i)| / h + A_j h / 2 on period i, the true angle
-          // difference within the readings' difference widened by 2 |dq_j| dt_err: so
-          // d_j = d0_j / (1 - 2 dt_err / h), d0_j from the readings as the series has them.
+          // The chords' speed bounds over the window's periods, from the readings as the series
+          // has them, then with the readings widened by that speed times dt_err.
           std::array<double, 2> d{0.0, 0.0};
           double h_min = std::numeric_limits<double>::infinity();
           for (std::size_t i = a; i < b; ++i) {
             const Interval h = period(i);
             h_min = std::min(h_min, h.lo());
-            for (std::size_t j = 0; j < 2; ++j) {
-              const Interval chord =
-                  (s.readings[i + 1][j] - s.readings[i][j]).mag() / Interval(h.lo()) +
-                  Interval(held_acc[j]) * Interval(h.hi()) * half;
-              d[j] = std::max(d[j], chord.hi());
-            }
+            for (std::size_t j = 0; j < 2; ++j)
+              d[j] = std::max(
+                  d[j], chord_speed_bound(s.readings[i + 1][j] - s.readings[i][j], h, held_acc[j]));
           }
-          const Interval shrink =
-              Interval(1.0) - Interval(2.0) * Interval(dt_err) / Interval(h_min);
-          if (!(shrink.lo() > 0.0)) continue;  // time stamps too uncertain for the periods
-          for (std::size_t j = 0; j < 2; ++j) {
-            d[j] = (Interval(d[j]) / shrink).hi();
-            jitter[j] = (Interval(d[j]) * Interval(dt_err)).hi();
-          }
+          const std::optional<double> d1j = jittered_speed_bound(d[0], dt_err, h_min);
+          const std::optional<double> d2j = jittered_speed_bound(d[1], dt_err, h_min);
+          if (!d1j || !d2j) continue;  // time stamps too uncertain for the periods
+          d = {*d1j, *d2j};
+          for (std::size_t j = 0; j < 2; ++j) jitter[j] = (Interval(d[j]) * Interval(dt_err)).hi();
           d1 = d[0], d2 = d[1];
           a1 = held_acc[0] * (1.0 + 1e-12), a2 = held_acc[1] * (1.0 + 1e-12);
         }
@@ -406,28 +421,23 @@ std::optional<HeldAccelerationMiss> refute_held_acceleration(const Recording& re
       return Interval(y[static_cast<std::size_t>(est.index[k])] + o) + Interval(-e, e) +
              plus_minus(widen);
     };
-    // A speed bound for the time stamps' widening: the chords' plus A h / 2, as the rows take it.
-    double d = 0.0, h_min = std::numeric_limits<double>::infinity();
+    // A speed bound for the time stamps' widening, as the rows take it.
+    double d0 = 0.0, h_min = std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k + 1 < n; ++k) {
       if (!consecutive(k)) continue;
       const Interval h = Interval(est.t[k + 1]) - Interval(est.t[k]);
       h_min = std::min(h_min, h.lo());
-      d = std::max(d,
-                   ((reading(k + 1, 0.0) - reading(k, 0.0)).mag() / Interval(h.lo()) +
-                    Interval(bound[static_cast<std::size_t>(j)]) * Interval(h.hi()) * Interval(0.5))
-                       .hi());
+      d0 = std::max(d0, chord_speed_bound(reading(k + 1, 0.0) - reading(k, 0.0), h,
+                                          bound[static_cast<std::size_t>(j)]));
     }
-    if (!(h_min > 2.0 * dt_err)) continue;  // time stamps too uncertain to refute anything
-    const double widen =
-        (Interval(d) / (Interval(1.0) - Interval(2.0) * Interval(dt_err) / Interval(h_min)) *
-         Interval(dt_err))
-            .hi();
+    const std::optional<double> d = jittered_speed_bound(d0, dt_err, h_min);
+    if (!d) continue;  // time stamps too uncertain to refute anything
+    const double widen = (Interval(*d) * Interval(dt_err)).hi();
     for (std::size_t k = 1; k + 1 < n; ++k) {
       if (!consecutive(k - 1) || !consecutive(k)) continue;
-      const Interval h0 = Interval(est.t[k]) - Interval(est.t[k - 1]);
-      const Interval h1 = Interval(est.t[k + 1]) - Interval(est.t[k]);
-      const Interval r0 = reading(k - 1, widen), r1 = reading(k, widen), r2 = reading(k + 1, widen);
-      const Interval d2 = ((r2 - r1) / h1 - (r1 - r0) / h0) / ((h0 + h1) * Interval(0.5));
+      const Interval d2 =
+          mean_acceleration(est.t[k - 1], est.t[k], est.t[k + 1], reading(k - 1, widen),
+                            reading(k, widen), reading(k + 1, widen));
       const double least = d2.contains(0.0) ? 0.0 : std::min(std::abs(d2.lo()), std::abs(d2.hi()));
       if (least > bound[static_cast<std::size_t>(j)])
         return HeldAccelerationMiss{static_cast<std::size_t>(est.index[k]), j,

@@ -198,16 +198,27 @@ TEST(Identify, InconsistentDataIsAnAnswer) {
   EXPECT_FALSE(most_violated(c.data, c.rec.truth.params, o.eps, 3).empty());
 }
 
+// A scipy recording of tests/identify/fixtures: its path without the extension, the recording and
+// its true parameters.
+struct Fixture {
+  std::string path;
+  Recording rec;
+  std::vector<double> truth;
+};
+Fixture load_fixture(const std::string& name) {
+  Fixture f{std::string(VNMPC_FIXTURES) + "/" + name, {}, {}};
+  f.rec = load_recording(f.path + ".csv", "spec");
+  for (const Interval& x : load_parameter_set(f.path + ".truth.json", FurutaPendulum()).values)
+    f.truth.push_back(x.mid());
+  return f;
+}
+
 // Voltage-driven recordings simulated by scipy (tests/identify/make_white_noise.py): held steps
 // the filters' band does not hold. The input's check (InputCheck) must keep every row that the
 // box is built from true at the true parameters; least squares keeps all samples.
 TEST(Identify, RowsStayTrueWhereTheInputBreaksTheFiltersBand) {
   for (const char* name : {"steps_500hz", "white_noise_100hz", "white_noise_500hz"}) {
-    const std::string path = std::string(VNMPC_FIXTURES) + "/" + name;
-    const Recording rec = load_recording(path + ".csv", "spec");
-    const ParamBox truth = load_parameter_set(path + ".truth.json", FurutaPendulum()).values;
-    std::vector<double> p;
-    for (const Interval& x : truth) p.push_back(x.mid());
+    const auto [path, rec, p] = load_fixture(name);
     const DerivativeEstimate est = estimate_derivatives(rec);
     IdmData kept, every;
     append_pendulum_idm(rec, est, kept);
@@ -240,25 +251,15 @@ IntegralRowOptions defaults_of(IntegralRowOptions o) {
   return o;
 }
 
-ParamBox ten_times_the_paper() {
-  ParamBox p;
-  for (const auto& b : paper_parameters().values) p.push_back(Interval(0.0, 10.0 * b.hi()));
-  return p;
-}
-
 // The held-input windows' rows (IntegralRowOptions::held_rows) on the scipy simulations driven by
 // a held voltage, whose filtered bounds break: the automatic acceleration bound lies above the
 // true accelerations, every row holds at the truth with no allowance, and a wrong motor constant
 // makes rows exclude it. On the 100 Hz white noise, where no other guaranteed row stands, they
 // give a box around the truth.
 TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
-  const ParamBox prior = ten_times_the_paper();
+  const ParamBox prior = default_identification_prior();
   for (const char* name : {"white_noise_100hz", "white_noise_500hz", "steps_500hz"}) {
-    const std::string path = std::string(VNMPC_FIXTURES) + "/" + name;
-    const Recording rec = load_recording(path + ".csv", "spec");
-    const ParamBox truth = load_parameter_set(path + ".truth.json", FurutaPendulum()).values;
-    std::vector<double> p;
-    for (const Interval& x : truth) p.push_back(x.mid());
+    const auto [path, rec, p] = load_fixture(name);
     const CsvTable states = read_csv(path + ".states.csv");
     std::array<double, 2> largest{0.0, 0.0};
     const char* columns[2][2] = {{"ddy1_before", "ddy1_after"}, {"ddy3_before", "ddy3_after"}};
@@ -346,15 +347,11 @@ TEST(Identify, HeldInputRowsHoldTheTruthWhereTheFiltersBoundsBreak) {
 // switching sign 3 times inside every 10 ms period, on a held white-noise voltage): the held-input
 // rows' automatic allowance keeps the truth, which needs some allowance without it.
 TEST(Identify, HeldInputRowsKeepTheTruthUnderTheirAllowanceWithAModelError) {
-  const std::string path = std::string(VNMPC_FIXTURES) + "/disturbed_100hz";
-  const Recording rec = load_recording(path + ".csv", "spec");
-  std::vector<double> p;
-  for (const Interval& x : load_parameter_set(path + ".truth.json", FurutaPendulum()).values)
-    p.push_back(x.mid());
+  const auto [path, rec, p] = load_fixture("disturbed_100hz");
   const DerivativeEstimate est = estimate_derivatives(rec);
   const IntegralRowOptions io;
   const IntegralAllowance allowance =
-      integral_rows_allowance({&rec}, {&est}, io, ten_times_the_paper(), nullptr, true);
+      integral_rows_allowance({&rec}, {&est}, io, default_identification_prior(), nullptr, true);
   IdmData bare, with;
   HeldRowsReport held;
   append_pendulum_integral_rows(rec, est, io, bare);
