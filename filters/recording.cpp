@@ -134,44 +134,59 @@ RecordingMeta read_meta(const std::string& path) {
                    ": expected a number within double's range");
   }
   if (!j.is_object()) throw CsvError(path + ":1:1: expected a JSON object");
-  auto number = [&](const char* key, double& out, bool positive) {
+  // "file:line:column: " of a key's value (its first occurrence in the text; the sidecar is flat).
+  auto where = [&](const std::string& key) {
+    std::size_t at = text.find('"' + key + '"');
+    if (at != std::string::npos) {
+      at = text.find(':', at + key.size() + 2);
+      if (at != std::string::npos) at = text.find_first_not_of(" \t\r\n", at + 1);
+    }
+    const auto [line, col] = line_column(text, at == std::string::npos ? 0 : at);
+    return path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": ";
+  };
+  enum class Least { kZero, kAboveZero, kCounts };  // >= 0, > 0, >= kMinEncoderCpr
+  auto number = [&](const char* key, double& out, Least least) {
     if (!j.contains(key)) return;
-    if (!j[key].is_number())
-      throw CsvError(path + ":1:1: expected a number for \"" + std::string(key) + "\"");
+    if (!j[key].is_number()) throw CsvError(where(key) + "expected a number for \"" + key + "\"");
     const double v = j[key].get<double>();
-    if (!std::isfinite(v) || v < 0 || (positive && v == 0)) {
-      throw CsvError(path + ":1:1: expected a " + (positive ? "positive" : "non-negative") + " \"" +
-                     key + "\"");
+    const bool ok = std::isfinite(v) && (least == Least::kZero        ? v >= 0
+                                         : least == Least::kAboveZero ? v > 0
+                                                                      : v >= kMinEncoderCpr);
+    if (!ok) {
+      const char* what = least == Least::kZero        ? "a non-negative"
+                         : least == Least::kAboveZero ? "a positive"
+                                                      : "at least 4 counts per revolution for";
+      throw CsvError(where(key) + "expected " + what + " \"" + key + "\"");
     }
     out = v;
   };
   double cpr = 0.0;
-  number("encoder_cpr", cpr, true);
+  number("encoder_cpr", cpr, Least::kCounts);
   if (cpr > 0) meta.encoder_cpr_y1 = meta.encoder_cpr_y3 = cpr;
-  number("encoder_cpr_y1", meta.encoder_cpr_y1, true);
-  number("encoder_cpr_y3", meta.encoder_cpr_y3, true);
-  number("reading_error", meta.reading_error, false);
-  number("time_uncertainty", meta.time_uncertainty, false);
-  number("input_uncertainty", meta.input_uncertainty, false);
-  number("kt", meta.kt, true);
-  number("km", meta.km, false);
-  number("rm", meta.rm, true);
+  number("encoder_cpr_y1", meta.encoder_cpr_y1, Least::kCounts);
+  number("encoder_cpr_y3", meta.encoder_cpr_y3, Least::kCounts);
+  number("reading_error", meta.reading_error, Least::kZero);
+  number("time_uncertainty", meta.time_uncertainty, Least::kZero);
+  number("input_uncertainty", meta.input_uncertainty, Least::kZero);
+  number("kt", meta.kt, Least::kAboveZero);
+  number("km", meta.km, Least::kZero);
+  number("rm", meta.rm, Least::kAboveZero);
   if (j.contains("encoder_convention")) {
     if (!j["encoder_convention"].is_string())
-      throw CsvError(path + ":1:1: expected a string for \"encoder_convention\"");
+      throw CsvError(where("encoder_convention") + "expected a string for \"encoder_convention\"");
     try {
       meta.convention = parse_encoder_convention(j["encoder_convention"].get<std::string>());
     } catch (const std::invalid_argument& e) {
-      throw CsvError(path + ":1:1: " + e.what());
+      throw CsvError(where("encoder_convention") + e.what());
     }
   }
   if (j.contains("actuator")) {
     if (!j["actuator"].is_string())
-      throw CsvError(path + ":1:1: expected a string for \"actuator\"");
+      throw CsvError(where("actuator") + "expected a string for \"actuator\"");
     try {
       meta.actuator = parse_actuator(j["actuator"].get<std::string>());
     } catch (const std::invalid_argument& e) {
-      throw CsvError(path + ":1:1: " + e.what());
+      throw CsvError(where("actuator") + e.what());
     }
   }
   return meta;

@@ -34,6 +34,9 @@ std::string to_string(ActuatorKind kind);
 /// Throws std::invalid_argument listing the accepted names.
 ActuatorKind parse_actuator(const std::string& name);
 
+/// The fewest counts per revolution an encoder may state (a quadrature encoder of one line).
+inline constexpr double kMinEncoderCpr = 4.0;
+
 struct RecordingMeta {
   double encoder_cpr_y1 = 8192.0;
   double encoder_cpr_y3 = 8192.0;

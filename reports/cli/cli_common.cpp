@@ -198,6 +198,11 @@ const CLI::Validator& non_negative_value() {
   return v;
 }
 
+const CLI::Validator& encoder_counts() {
+  static const CLI::Validator v = at_least(kMinEncoderCpr);
+  return v;
+}
+
 CLI::Validator at_least(double lo) {
   return number_check(
       "ATLEAST", [lo](double x) { return x >= lo; }, "a number >= " + bound_text(lo));

@@ -67,6 +67,9 @@ const CLI::Validator& non_negative_value();
 /// A value given must be a number >= lo, or within [lo, hi] (the message names the option).
 CLI::Validator at_least(double lo);
 CLI::Validator within(double lo, double hi);
+/// --encoder-cpr: at least kMinEncoderCpr counts per revolution (a quadrature encoder's fewest),
+/// as a recording's sidecar must state.
+const CLI::Validator& encoder_counts();
 /// A value given must be a number that `accept` takes; otherwise "--flag: expected <expected>,
 /// got '<value>'".
 CLI::Validator accepting(std::function<bool(double)> accept, std::string expected);

@@ -68,7 +68,6 @@ int run_control(const ControlOptions& o) {
     throw UsageError("give at most one of --plant-params and --plant-seed");
   if (o.plant != "model" && o.plant != "coulomb")
     throw UsageError("--plant: expected model or coulomb, got '" + o.plant + "'");
-  if (!(o.encoder_cpr >= 4.0)) throw UsageError("--encoder-cpr: expected at least 4 counts");
 
   // The plant: a point inside the model box (the midpoint unless given or drawn).
   std::vector<double> plant_p;
@@ -212,7 +211,8 @@ Subcommand add_control(CLI::App& root) {
   app->add_option("--plant-params", o->plant_params,
                   "The plant's parameters (JSON; box midpoints are used)");
   app->add_option("--plant-seed", o->plant_seed,
-                  "Draw the plant's parameters and initial state inside the boxes with this seed");
+                  "Draw the plant's parameters and initial state inside the boxes with this seed")
+      ->check(non_negative_value());
   app->add_option("--plant", o->plant,
                   "Plant dynamics: model (the model's own) or coulomb (plus Coulomb friction)")
       ->capture_default_str();
@@ -270,7 +270,8 @@ Subcommand add_control(CLI::App& root) {
       ->capture_default_str()
       ->check(accepting([](double x) { return x >= 0.0 && x < 1.0; }, "a number in [0, 1)"));
   app->add_option("--encoder-cpr", o->encoder_cpr, "Encoder counts per revolution (both joints)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(encoder_counts());
   app->add_flag("!--no-png", o->png, "Do not draw the figures");
   return {app, [o] { return run_control(*o); }};
 }

@@ -430,7 +430,7 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option("recordings", o->recordings, "Recordings")->required();
   app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
   app->add_option("--encoder-cpr", o->encoder_cpr, "Encoder counts per revolution")
-      ->check(positive_value());
+      ->check(encoder_counts());
   app->add_option("--horizon", o->horizon,
                   "Restart a tube of this length (s) from the measured state every H seconds "
                   "(0: one tube over the recording)")

@@ -138,7 +138,7 @@ Subcommand add_filter(CLI::App& root) {
   app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
   app->add_option("--encoder-cpr", o->encoder_cpr,
                   "Encoder counts per revolution (overrides the sidecar)")
-      ->check(positive_value());
+      ->check(encoder_counts());
   app->add_option("--kt", o->kt,
                   "Motor torque constant (N*m/A), voltage actuator (overrides the sidecar)")
       ->check(positive_value());

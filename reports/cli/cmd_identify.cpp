@@ -161,7 +161,7 @@ Subcommand add_identify(CLI::App& root) {
   app->add_option("--format", o->format, "spec | qube-servo2")->capture_default_str();
   app->add_option("--encoder-cpr", o->encoder_cpr,
                   "Encoder counts per revolution (overrides the sidecar)")
-      ->check(positive_value());
+      ->check(encoder_counts());
   app->add_option("--model-error", o->model_error_text,
                   "Model-error allowance (N*m): auto (the smallest consistent one times "
                   "--model-error-margin), one value, or arm,pendulum")

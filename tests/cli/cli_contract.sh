@@ -51,6 +51,10 @@ expect_one_line "missing flag value"
 [ -f "$src/data/scenario_a.csv" ] && cp "$src/data/scenario_a.csv" "$src/data/scenario_a.meta.json" "$tmp/"
 for case in "--cutoff|nan|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
             "--encoder-cpr|-1|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
+            "--encoder-cpr|2|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
+            "--encoder-cpr|0.5|coverage --params paper $tmp/scenario_a.csv" \
+            "--encoder-cpr|3|control --params paper --y0 0,0,0,0 --t-end 0.05 --out $tmp/bad" \
+            "--plant-seed|-1|control --params paper --y0 0,0,0,0 --t-end 0.05 --out $tmp/bad" \
             "--kt|-1|filter $tmp/scenario_a.csv --out $tmp/bad.csv" \
             "--encoder-cpr|nan|identify $tmp/scenario_a.csv --out $tmp/bad" \
             "--control-step|-1|simulate --y0 0,0,0,0 --tau 0 --t-end 0.02 --out $tmp/bad.csv" \

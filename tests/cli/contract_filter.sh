@@ -26,6 +26,15 @@ printf '{"encoder_cpr": 1e999}\n' >"$tmp/huge.meta.json"
 expect 2 "filter a sidecar number beyond double's range" -- "$vnmpc" filter "$tmp/huge.csv" --out "$tmp/huge_out.csv"
 expect_one_line "filter a sidecar number beyond double's range"
 grep -q "huge.meta.json:1:17: expected a number within double's range" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sidecar overflow message: $(cat "$tmp/err")"; }
+# A sidecar's bad value is named where it is: its line and column, not 1:1.
+printf '{\n  "kt": 0.042,\n  "encoder_cpr_y3": 2\n}\n' >"$tmp/huge.meta.json"
+expect 2 "filter a sidecar encoder of 2 counts" -- "$vnmpc" filter "$tmp/huge.csv" --out "$tmp/huge_out.csv"
+expect_one_line "filter a sidecar encoder of 2 counts"
+grep -q 'huge.meta.json:3:21: expected at least 4 counts per revolution for "encoder_cpr_y3"' "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sidecar cpr message: $(cat "$tmp/err")"; }
+printf '{"actuator":  "steam"}\n' >"$tmp/huge.meta.json"
+expect 2 "filter a sidecar's unknown actuator" -- "$vnmpc" filter "$tmp/huge.csv" --out "$tmp/huge_out.csv"
+grep -q 'huge.meta.json:1:15: ' "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: sidecar actuator position: $(cat "$tmp/err")"; }
+[ ! -e "$tmp/huge_out.csv" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: a bad sidecar wrote output"; }
 expect 2 "filter missing file" -- "$vnmpc" filter "$tmp/none.csv" --out "$tmp/x.csv"
 grep -q "none.csv:1:1: cannot open" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: missing file message"; }
 expect 2 "filter too short" -- "$vnmpc" filter "$tmp/in.csv" --out "$tmp/x.csv"
