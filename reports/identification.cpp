@@ -386,7 +386,8 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   }
   std::ostringstream md;
   md << "# Table 1: identified parameters (ours beside the paper's)\n\n"
-     << markdown_table({"symbol", "unit", "guaranteed enclosure (" + s.method + ")",
+     << markdown_table({"symbol", "unit",
+                        "enclosure (" + s.method + "; guaranteed under the model error below)",
                         "LSMI (± 1 std)", "paper (Table 1)", "width / exact hull", "width / paper"},
                        rows)
      << "\nMethod: " << s.method

@@ -264,11 +264,13 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
   // Table 1 without its own heading (the report gives it one).
   std::string table = id.table1_md;
   table = table.substr(table.find('\n') + 1);
-  md << "**Table 1.** Identified inertial and frictional parameters: our guaranteed enclosure "
-        "(the inverse dynamic model's rows with the equations of motion integrated against tent "
-        "kernels on the encoder angles, intersected with output error on the angles), the LSMI "
-        "point, and the paper's Table 1 box; width ratios against the exact polytope hull of "
-        "those rows and against the paper.\n"
+  md << "**Table 1.** Identified inertial and frictional parameters: our enclosure (the inverse "
+        "dynamic model's rows with the equations of motion integrated against tent kernels on "
+        "the encoder angles, intersected with output error on the angles), guaranteed for the "
+        "model under the model-error allowance stated below the table (an automatic allowance "
+        "is estimated from the data: an assumption, not a proof); the LSMI point; and the "
+        "paper's Table 1 box. Width ratios against the exact polytope hull of those rows and "
+        "against the paper.\n"
      << table;
   if (!d.truth.empty()) {
     std::vector<std::vector<std::string>> rows;
