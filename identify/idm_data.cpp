@@ -24,16 +24,19 @@ std::vector<Interval> measured_torque(const Recording& rec, const DerivativeEsti
 
 namespace {
 
-// The IDM traced once into a graph: "states" = (y1, y2, y3, y4, ddy1, ddy3), input tau.
+// The IDM traced once into a graph: "states" = (y1, y2, y3, y4, ddy1, ddy3), input tau; the
+// parameters of Dynamics (the pendulum's, or with the arm's spring).
+template <class Dynamics>
 struct PendulumIdmGraph {
-  ExprGraph graph{6, 1, 7};
+  int params = static_cast<int>(Dynamics::params().size());
+  ExprGraph graph{6, 1, params};
   PendulumIdmGraph() {
     std::vector<Tracer> y, u, p;
     for (int i = 0; i < 6; ++i) y.emplace_back(&graph, graph.variable(ExprOp::kState, i));
     u.emplace_back(&graph, graph.variable(ExprOp::kInput, 0));
-    for (int i = 0; i < 7; ++i) p.emplace_back(&graph, graph.variable(ExprOp::kParam, i));
+    for (int i = 0; i < params; ++i) p.emplace_back(&graph, graph.variable(ExprOp::kParam, i));
     Tracer e[2];
-    FurutaPendulumDynamics::inverse_dynamics(y.data(), y.data() + 4, u.data(), p.data(), e);
+    Dynamics::inverse_dynamics(y.data(), y.data() + 4, u.data(), p.data(), e);
     // Outputs 0..5 must exist for the evaluator (unused "derivatives"); e goes in outputs 0, 1.
     for (int i = 0; i < 6; ++i) graph.set_output(i, i < 2 ? e[i].id(graph) : y[i].id(graph));
   }
@@ -41,18 +44,32 @@ struct PendulumIdmGraph {
 
 }  // namespace
 
+IdmData pendulum_idm_data(bool arm_spring) {
+  IdmData data;
+  for (const auto& v :
+       arm_spring ? FurutaPendulumSpringDynamics::params() : FurutaPendulumDynamics::params())
+    data.param_names.push_back(v.name);
+  return data;
+}
+
+bool has_arm_spring(const IdmData& data) {
+  return data.param_names.size() == FurutaPendulumSpringDynamics::params().size();
+}
+
 void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, IdmData& data,
                          bool every_sample) {
-  static const PendulumIdmGraph idm;  // immutable after construction
-  if (data.param_names.empty()) {
-    for (const auto& v : FurutaPendulumDynamics::params()) data.param_names.push_back(v.name);
-  }
+  static const PendulumIdmGraph<FurutaPendulumDynamics> plain;  // immutable after construction
+  static const PendulumIdmGraph<FurutaPendulumSpringDynamics> spring;
+  if (data.param_names.empty()) data = pendulum_idm_data(false);
+  const ExprGraph& graph = has_arm_spring(data) ? spring.graph : plain.graph;
+  const int np = static_cast<int>(data.param_names.size());
   const std::vector<Interval> tau = measured_torque(rec, est);
   // The residuals are the graph's outputs 0 and 1, so the evaluator's first Taylor coefficient of
   // "states" 0 and 1 is e itself, and its gradient along the parameter seeds is de/dp.
-  internal::TaylorEvaluator ev(idm.graph, 1, 7);
-  internal::TaylorEvaluator::Seeds seeds{{-1, -1, -1, -1, -1, -1}, {-1}, {0, 1, 2, 3, 4, 5, 6}};
-  const std::vector<Interval> zero(7, Interval(0.0));
+  internal::TaylorEvaluator ev(graph, 1, np);
+  internal::TaylorEvaluator::Seeds seeds{{-1, -1, -1, -1, -1, -1}, {-1}, {}};
+  for (int j = 0; j < np; ++j) seeds.param.push_back(j);
+  const std::vector<Interval> zero(static_cast<std::size_t>(np), Interval(0.0));
   for (std::size_t k = 0; k < est.t.size(); ++k) {
     if (!every_sample && !est.input_check.acceleration_ok(k)) continue;
     const Interval y[6] = {est.y1.q[k],  est.y1.dq[k],  est.y3.q[k],
@@ -64,16 +81,16 @@ void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, Id
     IdmRow rows[2];
     // Over the measurement box (p = 0: the residual is linear in p, so the gradient does not
     // depend on p and e(0) is the p-free part).
-    ev.run(y, u, zero.data(), 1, 7, &seeds);
+    ev.run(y, u, zero.data(), 1, np, &seeds);
     for (int i = 0; i < 2; ++i) {
       rows[i].b = ev.coef(i, 1);
-      rows[i].a.assign(ev.grad(i, 1), ev.grad(i, 1) + 7);
+      rows[i].a.assign(ev.grad(i, 1), ev.grad(i, 1) + np);
     }
     // At the centre of the box (point coefficients, for the inside test and least squares).
-    ev.run(ym, um, zero.data(), 1, 7, &seeds);
+    ev.run(ym, um, zero.data(), 1, np, &seeds);
     for (int i = 0; i < 2; ++i) {
       rows[i].b_center = ev.coef(i, 1);
-      rows[i].a_center.assign(ev.grad(i, 1), ev.grad(i, 1) + 7);
+      rows[i].a_center.assign(ev.grad(i, 1), ev.grad(i, 1) + np);
       for (int c = 0; c < 6; ++c) rows[i].center.push_back(ym[c].lo());
       rows[i].center.push_back(um[0].lo());
       rows[i].equation = i;

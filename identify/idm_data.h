@@ -46,7 +46,15 @@ struct IdmData {
 /// through the paper's eq. (3) for motor speed.
 std::vector<Interval> measured_torque(const Recording& rec, const DerivativeEstimate& est);
 
-/// IDM rows of the Furuta pendulum for one filtered recording: none at the samples whose speed
+/// An empty IdmData for the pendulum's parameters (SPEC §2), or with `arm_spring` those of
+/// furuta-pendulum+spring (ks last): the rows appended to it then have a coefficient per
+/// parameter of that model.
+IdmData pendulum_idm_data(bool arm_spring);
+/// Whether `data` is for the pendulum with the arm's spring (its parameters are that model's).
+bool has_arm_spring(const IdmData& data);
+
+/// IDM rows of the Furuta pendulum for one filtered recording (the model whose parameters
+/// `data.param_names` lists; empty: furuta-pendulum's): none at the samples whose speed
 /// or acceleration bounds the input refutes (InputCheck), unless `every_sample` (least squares,
 /// which takes the centres and no bound).
 void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, IdmData& data,

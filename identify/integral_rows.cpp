@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "identify/output_error.h"
+#include "model/furuta_pendulum.h"
 
 namespace vnmpc {
 
@@ -116,6 +117,9 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
     }
   }
   const bool voltage = rec.meta.actuator == ActuatorKind::kVoltage;
+  if (data.param_names.empty()) data = pendulum_idm_data(false);
+  const bool spring = has_arm_spring(data);
+  const std::size_t n_params = data.param_names.size();
   // Jerks from the whole recording (Bernstein's inequality needs the global bound); speeds and
   // accelerations from the window's own samples (below).
   const RecordingBounds mb = recording_bounds(est, options.margin);
@@ -310,7 +314,7 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
           torque = kt / rm * (input - km * f1);
         }
         IdmRow arm;
-        arm.a.assign(7, zero);
+        arm.a.assign(n_params, zero);
         std::vector<Interval> sn2_held;
         if (held) {  // the pendulum's functions on the widened readings
           sn2_held = sn2;
@@ -322,10 +326,15 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
             held ? second_difference(sin(reading(a, 1)), sin(reading(m, 1)), sin(reading(b, 1)))
                  : second_difference(sn[a], sn[m], sn[b]);  // mu3: D2[sin q2]
         arm.a[5] = f1;                                      // fv1
+        if (spring) {                                       // ks: int K q1
+          std::vector<Interval> q1(n);
+          for (std::size_t i = a; i <= b; ++i) q1[i] = reading(i, 0);
+          arm.a[FurutaPendulumSpringDynamics::kKs] = kernel_integral(q1, d1, a1);
+        }
         arm.b = -torque;
         arm.equation = 0;
         IdmRow pend;
-        pend.a.assign(7, zero);
+        pend.a.assign(n_params, zero);
         if (!held) {
           pend.a[0] = -kernel_integral(g1, g1p, g1pp);
           pend.a[2] = stieltjes(cs, d2, d2 * d2 + a2) + kernel_integral(g2, g2p, g2pp);
@@ -458,7 +467,8 @@ IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& r
   for (double length : options.windows) {
     IntegralRowOptions one = options;
     one.windows = {length};
-    IdmData thin;
+    // The prior's parameters say which model: the pendulum's, or with the arm's spring.
+    IdmData thin = pendulum_idm_data(prior.size() == FurutaPendulumSpringDynamics::params().size());
     for (std::size_t r = 0; r < recordings.size(); ++r)
       append_rows(*recordings[r], *ests[r], one, thin, {}, {},
                   held ? RowKinds::kHeld : RowKinds::kBand, true, nullptr);

@@ -93,7 +93,10 @@ struct HeldRowsReport {
 /// holds per kernel length of `options.windows` the arm's and the pendulum's allowance (N·m):
 /// each row is widened by it on top of the LP's eps of its equation; the held-input windows'
 /// rows take `held_allowance` instead if given (IntegralRowOptions::held_rows). Returns the number
-/// appended; `held` (may be null) accumulates what the held-input windows gave.
+/// appended; `held` (may be null) accumulates what the held-input windows gave. For the model with
+/// the arm's spring (`data` from pendulum_idm_data(true)) the arm's rows have the coefficient
+/// `int K q1` of ks (the trapezoid on the readings, plus its error term), the pendulum's 0.
+/// `data` empty: furuta-pendulum's parameters.
 using IntegralAllowance = std::vector<std::array<double, 2>>;
 int append_pendulum_integral_rows(const Recording& rec, const DerivativeEstimate& est,
                                   const IntegralRowOptions& options, IdmData& data,
@@ -130,7 +133,8 @@ std::optional<HeldAccelerationMiss> refute_held_acceleration(const Recording& re
 /// (IntegralRowOptions::held_rows): they get an allowance of their own,
 /// so a recording whose unmodelled torque is larger (the QUBE's white-noise files need 11.4 mN m
 /// where its falls need 2.6) does not loosen the others' rows; without, the rows of the windows
-/// whose bounds stand.
+/// whose bounds stand. The prior's size says which model (7: furuta-pendulum, 8: with the arm's
+/// spring).
 IntegralAllowance integral_rows_allowance(const std::vector<const Recording*>& recordings,
                                           const std::vector<const DerivativeEstimate*>& ests,
                                           const IntegralRowOptions& options, const ParamBox& prior,

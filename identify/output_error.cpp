@@ -68,34 +68,44 @@ const FurutaPendulumDisturbed& disturbed_pendulum() {
 namespace {
 // The pendulum driven through a DC motor: inputs (voltage V, pendulum disturbance w2),
 // tau = kt (V - km y2) / Rm; the mechanics are the pendulum's own, traced.
-std::shared_ptr<const OdeModel> pendulum_voltage_model(double kt, double km, double rm) {
-  ExprGraph g(4, 2, 7);
+std::shared_ptr<const OdeModel> pendulum_voltage_model(double kt, double km, double rm,
+                                                       bool spring) {
+  const std::vector<Variable> params =
+      spring ? FurutaPendulumSpringDynamics::params() : FurutaPendulumDynamics::params();
+  const int np = static_cast<int>(params.size());
+  ExprGraph g(4, 2, np);
   std::vector<Tracer> y, u, p, dy(4);
   for (int i = 0; i < 4; ++i) y.emplace_back(&g, g.variable(ExprOp::kState, i));
   for (int i = 0; i < 2; ++i) u.emplace_back(&g, g.variable(ExprOp::kInput, i));
-  for (int i = 0; i < 7; ++i) p.emplace_back(&g, g.variable(ExprOp::kParam, i));
+  for (int i = 0; i < np; ++i) p.emplace_back(&g, g.variable(ExprOp::kParam, i));
   const Tracer tau[1] = {Tracer(Interval(kt)) * (u[0] - Tracer(Interval(km)) * y[1]) /
                          Tracer(Interval(rm))};
   Tracer m[3], r[2];
-  FurutaPendulumDynamics::mechanics(y.data(), tau, p.data(), m, r);
+  if (spring)
+    FurutaPendulumSpringDynamics::mechanics(y.data(), tau, p.data(), m, r);
+  else
+    FurutaPendulumDynamics::mechanics(y.data(), tau, p.data(), m, r);
   r[1] = r[1] + u[1];
   FurutaPendulumDynamics::solve(y.data(), m, r, dy.data());
   for (int i = 0; i < 4; ++i) g.set_output(i, dy[i].id(g));
-  return std::make_shared<GraphModel>("furuta-pendulum+voltage", FurutaPendulumDynamics::states(),
-                                      std::vector<Variable>{{"voltage", "V"}, {"w2", "N*m"}},
-                                      FurutaPendulumDynamics::params(), std::move(g));
+  return std::make_shared<GraphModel>(
+      spring ? "furuta-pendulum+spring+voltage" : "furuta-pendulum+voltage",
+      FurutaPendulumDynamics::states(), std::vector<Variable>{{"voltage", "V"}, {"w2", "N*m"}},
+      params, std::move(g));
 }
 }  // namespace
 
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
-                              const std::vector<double>& model_error, bool varying) {
+                              const std::vector<double>& model_error, bool varying,
+                              bool arm_spring) {
   if (recordings.size() != estimates.size())
     throw std::invalid_argument("expected one estimate per recording");
   if (model_error.size() != 2 || !(model_error[0] >= 0.0) || !(model_error[1] >= 0.0))
     throw std::invalid_argument("expected two model-error allowances >= 0 (N*m)");
   OeProblem p;
-  p.model = &disturbed_pendulum();
+  static const FurutaPendulumSpringDisturbed spring_disturbed;
+  p.model = arm_spring ? static_cast<const OdeModel*>(&spring_disturbed) : &disturbed_pendulum();
   p.measured = {0, 2};
   const bool voltage =
       !recordings.empty() && recordings[0]->meta.actuator == ActuatorKind::kVoltage;
@@ -110,7 +120,7 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
   if (voltage) {
     const RecordingMeta& m = recordings[0]->meta;
     if (!(m.kt > 0.0) || !(m.rm > 0.0)) throw std::invalid_argument("expected kt > 0 and rm > 0");
-    p.owned = pendulum_voltage_model(m.kt, m.km, m.rm);
+    p.owned = pendulum_voltage_model(m.kt, m.km, m.rm, arm_spring);
     p.model = p.owned.get();
   }
   for (std::size_t r = 0; r < recordings.size(); ++r) {
@@ -169,7 +179,8 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
 
 OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& recordings,
                                          const std::vector<Interval>& y0,
-                                         const std::vector<double>& model_error, bool varying) {
+                                         const std::vector<double>& model_error, bool varying,
+                                         bool arm_spring) {
   if (y0.size() != 4) throw std::invalid_argument("expected an initial box of 4 components");
   // Build it through the filtered-problem builder's conventions, on a pseudo estimate that
   // holds every sample: the states only matter at the start, where y0 is used.
@@ -189,7 +200,7 @@ OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& re
     }
     ep.push_back(&e);
   }
-  OeProblem p = pendulum_oe_problem(recordings, ep, model_error, varying);
+  OeProblem p = pendulum_oe_problem(recordings, ep, model_error, varying, arm_spring);
   for (OeSeries& s : p.series) {
     s.states.resize(1);  // only the start is meaningful
     s.states[0][1] = y0[1];

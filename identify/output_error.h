@@ -71,10 +71,12 @@ struct OeProblem {
 /// bounds on q and dq. For a voltage actuator (all recordings the same motor constants) the
 /// model is the pendulum driven through its DC motor, tau = kt (V - km y2) / Rm, with the
 /// voltage as input (the arm's model error enters as a voltage of model_error[0] Rm / kt).
+/// With `arm_spring`, the model is furuta-pendulum+spring's (8 parameters, ks last).
 /// Throws std::invalid_argument for recordings that mix actuators or motor constants.
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
-                              const std::vector<double>& model_error, bool varying = false);
+                              const std::vector<double>& model_error, bool varying = false,
+                              bool arm_spring = false);
 
 /// The same for recordings read from their first sample, with the given initial state box (n)
 /// for every recording (e.g. released at rest): no filtering is needed, and no sample is
@@ -82,7 +84,7 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
 OeProblem pendulum_oe_problem_from_start(const std::vector<const Recording*>& recordings,
                                          const std::vector<Interval>& y0,
                                          const std::vector<double>& model_error,
-                                         bool varying = false);
+                                         bool varying = false, bool arm_spring = false);
 
 struct OutputErrorOptions {
   /// Window lengths (s), tried in this order: the next one once a pass stops shrinking the box.

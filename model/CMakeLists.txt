@@ -13,6 +13,7 @@ set(VNMPC_MODEL_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/refined_hull.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/observer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/storage_function.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/furuta_pendulum.cpp
 )
 set(VNMPC_MODEL_SOURCES ${VNMPC_MODEL_SOURCES} PARENT_SCOPE)
 add_library(vnmpc_model STATIC ${VNMPC_MODEL_SOURCES})

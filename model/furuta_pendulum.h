@@ -5,6 +5,7 @@
 // p = (mu1, mu2, mu3, mu4 kg·m², mug kg·m²/s², fv1, fv2 N·m·s/rad).
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "model/ode_model.h"
@@ -131,5 +132,63 @@ struct FurutaPendulumDisturbedDynamics {
 };
 
 using FurutaPendulumDisturbed = ModelOf<FurutaPendulumDisturbedDynamics>;
+
+/// The pendulum with a spring on the arm (a cable's pull, as the QUBE-Servo 2's residuals show:
+/// docs/identification.md): an 8th parameter ks (N·m/rad) and the torque -ks y1 on the arm,
+/// added to R1. The arm's zero is the spring's rest position. No energy (storage()) is declared:
+/// the spring's potential is not in FurutaEnergy, so no level set bounds this model's tubes.
+struct FurutaPendulumSpringDynamics {
+  static constexpr const char* kName = "furuta-pendulum+spring";
+  enum Param { kKs = FurutaPendulumDynamics::kFv2 + 1 };
+  static std::vector<Variable> states() { return FurutaPendulumDynamics::states(); }
+  static std::vector<Variable> inputs() { return FurutaPendulumDynamics::inputs(); }
+  static std::vector<Variable> params() {
+    std::vector<Variable> v = FurutaPendulumDynamics::params();
+    v.push_back({"ks", "N*m/rad"});
+    return v;
+  }
+  template <class T>
+  static void mechanics(const T* y, const T* u, const T* p, T* m, T* r) {
+    FurutaPendulumDynamics::mechanics(y, u, p, m, r);
+    r[0] = r[0] - p[kKs] * y[FurutaPendulumDynamics::kArmAngle];
+  }
+  template <class T>
+  static void rhs(const T* y, const T* u, const T* p, T* dy) {
+    T m[3], r[2];
+    mechanics(y, u, p, m, r);
+    FurutaPendulumDynamics::solve(y, m, r, dy);
+  }
+  /// e = M [ddy1; ddy3] - R, with the spring in R1 (linear in p, ks included).
+  template <class T>
+  static void inverse_dynamics(const T* y, const T* dd, const T* u, const T* p, T* e) {
+    T m[3], r[2];
+    mechanics(y, u, p, m, r);
+    e[0] = m[0] * dd[0] + m[1] * dd[1] - r[0];
+    e[1] = m[1] * dd[0] + m[2] * dd[1] - r[1];
+  }
+};
+
+using FurutaPendulumSpring = ModelOf<FurutaPendulumSpringDynamics>;
+
+/// The spring model with the pendulum's disturbance input w2 (as FurutaPendulumDisturbed).
+struct FurutaPendulumSpringDisturbedDynamics {
+  static constexpr const char* kName = "furuta-pendulum+spring+w2";
+  static std::vector<Variable> states() { return FurutaPendulumDynamics::states(); }
+  static std::vector<Variable> inputs() { return FurutaPendulumDisturbedDynamics::inputs(); }
+  static std::vector<Variable> params() { return FurutaPendulumSpringDynamics::params(); }
+  template <class T>
+  static void rhs(const T* y, const T* u, const T* p, T* dy) {
+    T m[3], r[2];
+    FurutaPendulumSpringDynamics::mechanics(y, u, p, m, r);
+    r[1] = r[1] + u[1];
+    FurutaPendulumDynamics::solve(y, m, r, dy);
+  }
+};
+
+using FurutaPendulumSpringDisturbed = ModelOf<FurutaPendulumSpringDisturbedDynamics>;
+
+/// The pendulum model a parameter file names: "furuta-pendulum" (SPEC §2, 7 parameters) or
+/// "furuta-pendulum+spring" (8); null for any other name.
+const OdeModel* furuta_pendulum_model(const std::string& name);
 
 }  // namespace vnmpc

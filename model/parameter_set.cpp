@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/furuta_pendulum.h"
+
 namespace vnmpc {
 
 std::pair<int, int> line_column(std::string_view text, std::size_t offset) {
@@ -206,6 +208,28 @@ ParameterSet load_parameter_set(const std::string& spec, const OdeModel& model) 
   std::ostringstream text;
   text << in.rdbuf();
   return parse_parameter_set(text.str(), spec, model);
+}
+
+ParameterSet load_pendulum_parameter_set(const std::string& spec) {
+  const OdeModel* model = furuta_pendulum_model("furuta-pendulum");
+  if (spec != "paper") {
+    std::ifstream in(spec, std::ios::binary);
+    if (!in)
+      throw ParameterFileError(spec + ":1:1: cannot open the parameter file (or give 'paper')");
+    std::ostringstream text;
+    text << in.rdbuf();
+    // The model the file names, if it is one of the pendulum's (otherwise the parse below says
+    // which model it expected).
+    try {
+      const nlohmann::json doc = nlohmann::json::parse(text.str());
+      if (doc.is_object() && doc.contains("model") && doc["model"].is_string())
+        if (const OdeModel* named = furuta_pendulum_model(doc["model"].get<std::string>()))
+          model = named;
+    } catch (const nlohmann::json::exception&) {
+    }
+    return parse_parameter_set(text.str(), spec, *model);
+  }
+  return load_parameter_set(spec, *model);
 }
 
 std::string to_json(const ParameterSet& set) {

@@ -66,6 +66,10 @@ ParameterSet parse_parameter_set(std::string_view text, const std::string& sourc
 /// `spec` is a built-in name (`paper`) or a JSON file path.
 ParameterSet load_parameter_set(const std::string& spec, const OdeModel& model);
 
+/// The same for the pendulum's models: the file's "model" picks furuta-pendulum (SPEC §2) or
+/// furuta-pendulum+spring (furuta_pendulum_model); `paper` is the former's Table 1.
+ParameterSet load_pendulum_parameter_set(const std::string& spec);
+
 /// JSON text in the SPEC §7 format, bounds printed outward (constraints: the doubles themselves,
 /// one row per line).
 std::string to_json(const ParameterSet& set);

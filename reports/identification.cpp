@@ -28,8 +28,8 @@ std::string allowance_text(const IntegralAllowance& allowance, const std::vector
   return a;
 }
 std::string lsmi_rank_note(const LsmiResult& lsmi) {
-  return "LSMI is rank deficient: its Jacobian has rank " + std::to_string(lsmi.rank) +
-         " of 7 over " + std::to_string(lsmi.residuals) +
+  return "LSMI is rank deficient: its Jacobian has rank " + std::to_string(lsmi.rank) + " of " +
+         std::to_string(lsmi.parameters) + " over " + std::to_string(lsmi.residuals) +
          " rows, so the data do not determine the point (along what they do not see it stays "
          "where the fit began) and its standard deviations are undefined.";
 }
@@ -43,20 +43,34 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   auto progress = [&](const std::string& line) {
     if (report) report(line);
   };
-  FurutaPendulum model;
+  // The prior's parameters say which model: the pendulum's (SPEC §2) or with the arm's spring.
+  const bool spring = prior.size() == FurutaPendulumSpringDynamics::params().size();
+  static const FurutaPendulum plain_model;
+  static const FurutaPendulumSpring spring_model;
+  const OdeModel& model = spring ? static_cast<const OdeModel&>(spring_model) : plain_model;
+  if (prior.size() != static_cast<std::size_t>(model.n_params()))
+    throw std::invalid_argument("expected a prior of 7 or 8 parameters");
   const bool auto_error = s.auto_error;
   s.sivia.polytope_hull = s.contractor == "lp";
   IdentificationResult r;
   IdmData& data = r.data;
-  IdmData every;  // least squares: the centres of every sample (InputCheck concerns the bounds)
+  data = pendulum_idm_data(spring);
+  // least squares: the centres of every sample (InputCheck concerns the bounds)
+  IdmData every = pendulum_idm_data(spring);
   for (std::size_t i = 0; i < recs.size(); ++i) {
     append_pendulum_idm(recs[i], ests[i], data);
     append_pendulum_idm(recs[i], ests[i], every, true);
   }
   r.lsmi = lsmi_pendulum(every);
+  if (spring) {
+    IdmData every_spec = pendulum_idm_data(false);
+    for (std::size_t i = 0; i < recs.size(); ++i)
+      append_pendulum_idm(recs[i], ests[i], every_spec, true);
+    r.lsmi_spec = lsmi_pendulum(every_spec);
+  }
   const LsmiResult& lsmi = r.lsmi;
   progress("identify: LSMI " + lsmi.report);
-  if (lsmi.rank < 7) progress("identify: " + lsmi_rank_note(lsmi));
+  if (lsmi.rank < lsmi.parameters) progress("identify: " + lsmi_rank_note(lsmi));
   // The integrated equations of motion: rows from the angles themselves (after least squares,
   // which fits the IDM rows' centres only).
   // Their allowance: automatic (the centres' smallest one times a margin, on top of the IDM's
@@ -115,7 +129,9 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
   const Paving paving = sivia(data, prior, s.sivia, summary, [&](int boxes) {
     if (boxes % 4096 == 0) progress("identify: SIVIA " + std::to_string(boxes) + " boxes ...");
   });
-  const ParameterSet paper = paper_parameters();
+  // The paper's Table 1; its model has no spring (ks = 0).
+  ParameterSet paper = paper_parameters();
+  if (spring) paper.values.push_back(Interval(0.0));
   const ParamBox idm_hull = paving.hull();
   // Output error on the angles, from the IDM hull, with the IDM rows in every program.
   const bool want_oe = s.method != "idm";
@@ -144,7 +160,8 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
         quick.windows = {quick.windows.front()};
         double a = 0.0;
         for (; a <= 0.512; a = a == 0.0 ? 0.001 : 2.0 * a) {
-          const OeProblem trial = pendulum_oe_problem(rp, ep, {a, a / 8.0}, s.varying_model_error);
+          const OeProblem trial =
+              pendulum_oe_problem(rp, ep, {a, a / 8.0}, s.varying_model_error, spring);
           OutputErrorSummary qs;
           const ParamBox b = output_error_hull(trial, start, s.method == "both" ? &data : nullptr,
                                                s.model_error, quick, qs);
@@ -158,7 +175,8 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
       } else {
         oe_error = s.model_error;
       }
-      const OeProblem problem = pendulum_oe_problem(rp, ep, oe_error, s.varying_model_error);
+      const OeProblem problem =
+          pendulum_oe_problem(rp, ep, oe_error, s.varying_model_error, spring);
       oe_box = output_error_hull(
           problem, start, s.method == "both" ? &data : nullptr, s.model_error, s.oe, oe_summary,
           [&](const OePass& pass) {
@@ -168,9 +186,10 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                  << pass.rows << " rows, " << fmt(pass.seconds, 3) << " s; widths / paper:";
             for (std::size_t j = 0; j < pass.box.size(); ++j)
               line << ' '
-                   << (pass.box[j].is_empty()
-                           ? std::string("empty")
-                           : fmt(pass.box[j].width() / paper.values[j].width(), 3));
+                   << (pass.box[j].is_empty() ? std::string("empty")
+                       : paper.values[j].width() > 0.0
+                           ? fmt(pass.box[j].width() / paper.values[j].width(), 3)
+                           : std::string("-"));  // ks: the paper has no spring
             progress(line.str());
           });
       oe_ran = true;
@@ -428,7 +447,7 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
                               allowance_text(r.held_allowance, s.integral.windows) + " N*m") +
                    "."
              : std::string())
-     << (lsmi.rank < 7 ? "\n" + lsmi_rank_note(lsmi) : std::string())
+     << (lsmi.rank < lsmi.parameters ? "\n" + lsmi_rank_note(lsmi) : std::string())
      << "\nSIVIA status: " << to_string(summary.status) << ", " << summary.boxes_processed
      << " boxes (" << summary.inside << " inside, " << summary.boundary << " boundary, "
      << summary.outside << " outside); " << data.rows.size() << " IDM rows; contractor "

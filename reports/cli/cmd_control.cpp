@@ -59,8 +59,10 @@ auto parse_enum(F parse, const std::string& text, const std::string& flag) {
 }
 
 int run_control(const ControlOptions& o) {
-  FurutaPendulum model;
-  const ParameterSet params = load_parameter_set(o.params, model);
+  // The parameter file's model: the pendulum's (SPEC §2) or with the arm's spring.
+  const ParameterSet params = load_pendulum_parameter_set(o.params);
+  const OdeModel& model = *furuta_pendulum_model(params.model);
+  const bool spring = params.model == FurutaPendulumSpringDynamics::kName;
   const std::vector<Interval> y0_box = parse_box(o.y0, model.n_states(), "--y0");
   if (!(o.t_end > 0.0) || o.t_end > 3600.0)
     throw UsageError("--t-end: expected a time in (0, 3600] s");
@@ -140,9 +142,12 @@ int run_control(const ControlOptions& o) {
     // The rigid body plus smoothed Coulomb friction on both joints (filters/synthetic_plant.h's
     // values): a plant outside the model, which the observer should refute.
     plant.model = nullptr;
-    plant.dynamics = [plant_p](const double* y, const double* u, double* dy) {
+    plant.dynamics = [plant_p, spring](const double* y, const double* u, double* dy) {
       double m[3], r[2];
-      FurutaPendulumDynamics::mechanics(y, u, plant_p.data(), m, r);
+      if (spring)
+        FurutaPendulumSpringDynamics::mechanics(y, u, plant_p.data(), m, r);
+      else
+        FurutaPendulumDynamics::mechanics(y, u, plant_p.data(), m, r);
       r[0] -= 0.004 * std::tanh(y[1] / 0.01);
       r[1] -= 0.0001 * std::tanh(y[3] / 0.01);
       const double det = m[0] * m[2] - m[1] * m[1];

@@ -205,8 +205,9 @@ PavingState read_paving(const std::string& path, const std::string& fingerprint)
 }
 
 int run_coverage(const CoverageCliOptions& o) {
-  FurutaPendulum model;
-  const ParameterSet params = load_parameter_set(o.params, model);
+  // The parameter file's model: the pendulum's (SPEC §2) or with the arm's spring.
+  const ParameterSet params = load_pendulum_parameter_set(o.params);
+  const bool spring = params.model == FurutaPendulumSpringDynamics::kName;
   const std::vector<double> error = model_error_of(o.params, o.model_error);
   const std::vector<double> error_held = model_error_of(o.params, o.model_error, true);
   CoverageOptions copt = o.coverage;
@@ -285,8 +286,9 @@ int run_coverage(const CoverageCliOptions& o) {
                reports::fmt(error_held[0], 3) + ", " + reports::fmt(error_held[1], 3) + " N*m");
     }
     const std::vector<double>& e = held ? error_held : error;
-    const OeProblem problem = y0.empty() ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, e, vary)
-                                         : pendulum_oe_problem_from_start({&recs[r]}, y0, e, vary);
+    const OeProblem problem = y0.empty()
+                                  ? pendulum_oe_problem({&recs[r]}, {&ests[r]}, e, vary, spring)
+                                  : pendulum_oe_problem_from_start({&recs[r]}, y0, e, vary, spring);
     status("coverage: " + recs[r].source +
            (o.horizon > 0 ? " (horizon " + reports::fmt(o.horizon, 4) + " s)" : "") + " ...");
     // Progress: on a terminal one line rewritten in place; in a log a line every 30 s.

@@ -34,6 +34,9 @@ namespace vnmpc::cli {
 
 namespace {
 
+// The QUBE's prior on its arm spring (N*m/rad): [0, this].
+constexpr double kQubeArmSpringLimit = 0.02;
+
 struct DemoOptions {
   std::string out = "vnmpc-demo";
   std::string data = "bundled";
@@ -241,13 +244,15 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
                                  const std::filesystem::path& dir,
                                  reports::IdentificationResult& id, const Progress& progress) {
   StageResult r{"identification (Table 1)", true, {}};
-  FurutaPendulum model;
   std::vector<DerivativeEstimate> ests;
   for (const auto& rec : d.train) {
     ests.push_back(estimate_derivatives(rec));
     require_band_check(rec, ests.back());
   }
-  const ParamBox prior = default_identification_prior();
+  ParamBox prior = default_identification_prior();
+  // The QUBE's arm has a spring (a cable's pull: docs/identification.md), so its model is
+  // furuta-pendulum+spring, ks in [0, 20] mN m/rad (10x what least squares finds).
+  if (d.qube) prior.push_back(Interval(0.0, kQubeArmSpringLimit));
   reports::IdentificationSettings settings;
   // Budgets in work, not seconds, so that two runs give the same tables.
   settings.sivia.max_seconds = 1e9;
@@ -278,7 +283,7 @@ StageResult identification_stage(const DemoData& d, reports::OutputSet& out,
     for (std::size_t j = 0; j < d.truth.size(); ++j) {
       const bool in = !id.hull.empty() && id.hull[j].contains(d.truth[j]);
       all &= in;
-      rows.push_back({model.params()[j].name, reports::fmt(d.truth[j], 6), in ? "yes" : "NO",
+      rows.push_back({id.data.param_names[j], reports::fmt(d.truth[j], 6), in ? "yes" : "NO",
                       reports::fmt(100 * (id.lsmi.p[j] / d.truth[j] - 1), 3) + " %"});
     }
     md << "\nAgainst the truth of the synthetic recording (`identification.truth.json`, never "
@@ -297,7 +302,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
                            reports::OutputSet& out, const std::filesystem::path& dir,
                            const Progress& progress) {
   StageResult r{"coverage (Table 2, Fig. 3)", true, {}};
-  FurutaPendulum model;
+  const bool spring = has_arm_spring(id.data);
   struct Set {
     std::string name;
     std::vector<Interval> p;
@@ -358,7 +363,7 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         // Released at rest: angles from the first readings, speeds 0 (the paper's scenarios).
         const std::vector<Interval> y0{Interval(-10.0, 10.0), Interval(0.0), Interval(-10.0, 10.0),
                                        Interval(0.0)};
-        const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, error);
+        const OeProblem p0 = pendulum_oe_problem_from_start({&rec}, y0, error, false, spring);
         CoverageOptions one_tube = paper_mode;
         one_tube.parameter_set = set.constraints;
         paper_row = row_of(coverage(p0, set.p, one_tube), 0.0);
@@ -370,12 +375,12 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
         CoverageOptions restarts = horizon_mode;
         restarts.parameter_set = set.constraints;
         if (!refuted) {
-          const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, error);
+          const OeProblem ph = pendulum_oe_problem({&rec}, {&est}, error, false, spring);
           return row_of(coverage(ph, set.p, restarts), 0.16);
         }
         const std::vector<Interval> at_rest{Interval(-10.0, 10.0), Interval(-0.01, 0.01),
                                             Interval(-10.0, 10.0), Interval(-0.01, 0.01)};
-        const OeProblem ph = pendulum_oe_problem_from_start({&rec}, at_rest, error);
+        const OeProblem ph = pendulum_oe_problem_from_start({&rec}, at_rest, error, false, spring);
         CoverageOptions observed = restarts;
         observed.observer = true;
         return row_of(coverage(ph, set.p, observed), 0.16);
@@ -452,10 +457,14 @@ StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationRe
                           reports::OutputSet& out, const std::filesystem::path& dir,
                           const Progress& progress, std::vector<std::string>& summary_rows) {
   StageResult r{"validated NMPC (Figs. 4-5)", true, {}};
-  FurutaPendulum model;
+  // The SPEC model's LSMI point. On the QUBE, identified with the arm's spring, the spring
+  // model's point swings up from rest with 3 of 63 steps proved (the search finds no proof
+  // after 48 ms within its budget: docs/nmpc.md), so the controller keeps the SPEC model.
+  const FurutaPendulum model;
+  const LsmiResult& lsmi = id.lsmi_spec.p.empty() ? id.lsmi : id.lsmi_spec;
   std::vector<Interval> point;
   std::vector<double> plant;
-  for (double v : id.lsmi.p) {
+  for (double v : lsmi.p) {
     point.push_back(Interval(v));
     plant.push_back(v);
   }
@@ -481,7 +490,9 @@ StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationRe
         Interval(0.0)}}};
   std::vector<std::vector<std::string>> rows;
   std::ostringstream md;
-  md << "The controller's model is the LSMI point of the identification above (the identified box "
+  md << "The controller's model is the LSMI point of the identification above"
+     << (id.lsmi_spec.p.empty() ? "" : " (of the SPEC model, without the arm's spring)")
+     << " (the identified box "
         "is too wide for a proof within 0.16 s: see docs/nmpc.md), the plant that same model read "
         "through 8192-count encoders; Q = diag(0.1, 0.01, 1000, 0.1), R = 1, the LQR terminal "
         "cost, "
@@ -658,8 +669,12 @@ int run_demo(const DemoOptions& options) {
           "8.4), its encoders have 2048 counts per revolution and its angles are recorded rounded "
           "to 1e-6 rad, its signs are y1 = -theta and y3 = pi - alpha (found from the data), it "
           "samples at 100 Hz, and its parameters are about a tenth of the paper's (a smaller "
-          "pendulum): the ratios to the paper's Table 1 compare sizes, not accuracies. Control "
-          "runs in simulation on the identified model.\n";
+          "pendulum): the ratios to the paper's Table 1 compare sizes, not accuracies. Its arm "
+          "has a spring (a cable's pull, which least squares and the automatic allowances show), "
+          "so it is identified as furuta-pendulum+spring, ks the 8th parameter in [0, "
+       << reports::fmt(kQubeArmSpringLimit, 3)
+       << "] N m/rad: the torque -ks y1 on the arm. Control runs in simulation on the SPEC "
+          "model's least-squares point.\n";
   for (const auto& s : stages) md << "\n## " << s.name << "\n\n" << s.markdown;
   out.add(dir / "report.md", md.str());
   out.commit();

@@ -49,10 +49,10 @@ struct IdentifyOptions {
   DerivativePipelineOptions pipeline;
   std::string integral_windows = "0.2,0.3,0.4,0.6,0.8,1.2";
   std::string held_acceleration = "auto";
+  double arm_spring = 0.0;  ///< the prior's largest ks (N*m/rad); 0: the model has no spring
 };
 
 int run_identify(IdentifyOptions o) {
-  FurutaPendulum model;
   const auto t_start = std::chrono::steady_clock::now();
   if (o.method != "oe" && o.method != "idm" && o.method != "both")
     throw UsageError("--method: expected oe, idm or both, got '" + o.method + "'");
@@ -86,6 +86,17 @@ int run_identify(IdentifyOptions o) {
   }
   o.sivia.polytope_hull = o.contractor == "lp";
   if (const std::string why = o.sivia.validate(); !why.empty()) throw UsageError(why);
+  // Prior: all parameters are physically non-negative; default [0, 10 x the paper's upper bounds].
+  // With --arm-spring (or a prior of the spring model) the model is furuta-pendulum+spring: ks in
+  // [0, MAX] joins the prior.
+  ParamBox prior = o.prior.empty() ? default_identification_prior()
+                                   : load_pendulum_parameter_set(o.prior).values;
+  if (o.arm_spring > 0.0) {
+    if (prior.size() == FurutaPendulumSpringDynamics::params().size())
+      throw UsageError("--arm-spring: the prior " + o.prior +
+                       " already gives ks; give its range there or here, not both");
+    prior.push_back(Interval(0.0, o.arm_spring));
+  }
   std::vector<Recording> recs;
   std::vector<DerivativeEstimate> ests;
   for (const auto& path : o.recordings) {
@@ -113,9 +124,6 @@ int run_identify(IdentifyOptions o) {
     recs.push_back(std::move(rec));
     ests.push_back(std::move(est));
   }
-  // Prior: all parameters are physically non-negative; default [0, 10 x the paper's upper bounds].
-  const ParamBox prior =
-      o.prior.empty() ? default_identification_prior() : load_parameter_set(o.prior, model).values;
   IdentificationSettings settings;
   settings.method = o.method;
   settings.auto_error = auto_error;
@@ -162,6 +170,10 @@ Subcommand add_identify(CLI::App& root) {
   app->add_option("--encoder-cpr", o->encoder_cpr,
                   "Encoder counts per revolution (overrides the sidecar)")
       ->check(encoder_counts());
+  app->add_option("--arm-spring", o->arm_spring,
+                  "Identify the model with a spring on the arm (furuta-pendulum+spring: the torque "
+                  "-ks y1), ks in [0, MAX] N*m/rad; default: no spring (SPEC's model)")
+      ->check(positive_value());
   app->add_option("--model-error", o->model_error_text,
                   "Model-error allowance (N*m): auto (the smallest consistent one times "
                   "--model-error-margin), one value, or arm,pendulum")

@@ -39,8 +39,9 @@ struct SimulateOptions {
 };
 
 int run_simulate(const SimulateOptions& o) {
-  FurutaPendulum model;
-  const ParameterSet params = load_parameter_set(o.params, model);
+  // The parameter file's model: the pendulum's (SPEC §2) or with the arm's spring.
+  const ParameterSet params = load_pendulum_parameter_set(o.params);
+  const OdeModel& model = *furuta_pendulum_model(params.model);
   const std::vector<Interval> y0 = parse_box(o.y0, model.n_states(), "--y0");
   if (!(o.t_end > 0.0)) throw UsageError("--t-end: expected a positive end time in seconds");
   if (o.tau.empty() == o.input.empty()) throw UsageError("give exactly one of --tau and --input");

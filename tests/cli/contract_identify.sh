@@ -83,3 +83,30 @@ for bad in 1 -1,5 0,5 x,1 1,2,3; do
   grep -q -- "--held-acceleration" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --held-acceleration $bad: the message names the option: $(cat "$tmp/err")"; }
   [ ! -e "$tmp/id_wn_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for --held-acceleration $bad"; }
 done
+# The arm's spring (furuta-pendulum+spring): identify --arm-spring writes the spring model's set
+# with ks, coverage reads it, and the commands whose model has no spring refuse it by name.
+sp="$src/tests/identify/fixtures/spring_100hz.csv"
+expect 0 "identify --arm-spring" -- "$vnmpc" identify "$sp" --out "$tmp/id_sp" --method idm --arm-spring 0.02
+python3 - "$tmp/id_sp/sivia.json" "$tmp/id_sp/lsmi.json" <<'PY' && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify --arm-spring: sivia.json's model and ks"; }
+import json, sys
+s, l = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+ks = s['parameters']['ks']
+ok = s['model'] == l['model'] == 'furuta-pendulum+spring' and 0 < ks[0] <= 2e-3 <= ks[1]
+sys.exit(0 if ok and 'ks' in l['parameters'] else 1)
+PY
+grep -q "^| ks | N\*m/rad |" "$tmp/id_sp/table1.md" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: table1.md has no ks row"; }
+expect 0 "coverage of the spring model's truth" -- "$vnmpc" coverage --params "${sp%.csv}.truth.json" "$sp" --y0=0,0,0,0 --horizon 0.16 --max-pieces 1 --json
+python3 -c "import json,sys; r=json.load(open(sys.argv[1]))['recordings'][0]; sys.exit(0 if r['n_t'] == 1500 and r['n_q'] == r['n_t'] else 1)" "$tmp/out" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: coverage of the spring model: $(cat "$tmp/out")"; }
+for bad in 0 -1 nan; do
+  expect 2 "identify --arm-spring $bad" -- "$vnmpc" identify "$sp" --out "$tmp/id_sp_bad" --arm-spring "$bad"
+  expect_one_line "identify --arm-spring $bad"
+  grep -q -- "--arm-spring: expected" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: --arm-spring $bad message: $(cat "$tmp/err")"; }
+  [ ! -e "$tmp/id_sp_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for --arm-spring $bad"; }
+done
+expect 2 "identify --arm-spring with a spring prior" -- "$vnmpc" identify "$sp" --out "$tmp/id_sp_bad" --prior "$tmp/id_sp/sivia.json" --arm-spring 0.01
+expect_one_line "identify --arm-spring with a spring prior"
+[ ! -e "$tmp/id_sp_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for --arm-spring with a spring prior"; }
+expect 2 "control a spring model's set" -- "$vnmpc" control --params "$tmp/id_sp/lsmi.json" --y0 0,0,0,0 --t-end 0.032 --no-png --out "$tmp/ctl_sp"
+expect_one_line "control a spring model's set"
+grep -q 'lsmi.json:[0-9]*:[0-9]*: expected model "furuta-pendulum", got "furuta-pendulum+spring"' "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control of a spring set: $(cat "$tmp/err")"; }
+[ ! -e "$tmp/ctl_sp" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control wrote output for a spring set"; }

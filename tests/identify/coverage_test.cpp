@@ -190,6 +190,39 @@ TEST(Coverage, HorizonTubesFromTheObserverCoverAWhiteNoiseRecording) {
   EXPECT_LT(w.n_q, w.n_t);
 }
 
+// The arm's spring (tests/identify/fixtures/spring_100hz: scipy, ks = 2 mN m/rad): the spring
+// model's true point from the observer covers every sample of the 15 s; the SPEC model's (the
+// same parameters, no spring) is refuted by the readings.
+TEST(Coverage, TheSpringModelsTubesHoldARecordingOfASpringPlant) {
+  const std::string path = std::string(VNMPC_FIXTURES) + "/spring_100hz";
+  const Recording rec = load_recording(path + ".csv", "spec");
+  const ParameterSet truth = load_pendulum_parameter_set(path + ".truth.json");
+  ASSERT_EQ(truth.model, "furuta-pendulum+spring");
+  const std::vector<Interval> at_rest(4, Interval(0.0));
+  CoverageOptions o;
+  o.horizon = 0.16;
+  o.observer = true;
+  const OeProblem problem =
+      pendulum_oe_problem_from_start({&rec}, at_rest, {0.0, 0.0}, false, /*arm_spring=*/true);
+  ASSERT_EQ(problem.model->n_params(), 8);
+  const CoverageResult c = coverage(problem, truth.values, o).front();
+  std::printf(
+      "[coverage] spring_100hz, the spring model's truth from the observer: %ld of %ld "
+      "covered, %ld of %ld samples reached\n",
+      c.n_q, c.n_t, c.n_t, c.samples);
+  EXPECT_TRUE(c.observer_stop.empty()) << c.observer_stop;
+  EXPECT_EQ(c.n_q, c.n_t);
+  EXPECT_EQ(c.n_t, static_cast<long>(rec.t.size()) - 1);
+
+  const OeProblem spec = pendulum_oe_problem_from_start({&rec}, at_rest, {0.0, 0.0});
+  const std::vector<Interval> no_spring(truth.values.begin(), truth.values.begin() + 7);
+  const CoverageResult w = coverage(spec, no_spring, o).front();
+  std::printf("[coverage] the SPEC model (no spring): %ld of %ld covered, observer: %s\n", w.n_q,
+              w.n_t, w.observer_stop.c_str());
+  EXPECT_FALSE(w.observer_stop.empty());
+  EXPECT_LT(w.n_t, c.n_t);
+}
+
 // A model error that is not held: the scipy recording's arm is pushed by +-10 mN m switching sign
 // at 3 random times inside every 10 ms sample period (its first 3 s). With that allowance declared
 // varying, the true point's observer is never refuted and its tubes cover every sample they

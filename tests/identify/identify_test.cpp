@@ -208,7 +208,7 @@ struct Fixture {
 Fixture load_fixture(const std::string& name) {
   Fixture f{std::string(VNMPC_FIXTURES) + "/" + name, {}, {}};
   f.rec = load_recording(f.path + ".csv", "spec");
-  for (const Interval& x : load_parameter_set(f.path + ".truth.json", FurutaPendulum()).values)
+  for (const Interval& x : load_pendulum_parameter_set(f.path + ".truth.json").values)
     f.truth.push_back(x.mid());
   return f;
 }
@@ -367,6 +367,98 @@ TEST(Identify, HeldInputRowsKeepTheTruthUnderTheirAllowanceWithAModelError) {
   EXPECT_GT(bare_eps[0], 0.0);
   EXPECT_EQ(eps[0], 0.0);
   EXPECT_EQ(eps[1], 0.0);
+}
+
+// The held-input rows of one recording (all of its windows, as on a held white-noise voltage)
+// under their own automatic allowance, for the model with the arm's spring or without, and the
+// exact hull of their set in `prior`.
+struct SpringCase {
+  IdmData data;
+  IntegralAllowance allowance;
+  ParamBox box;
+};
+SpringCase held_rows_box(const Recording& rec, const DerivativeEstimate& est, const ParamBox& prior,
+                         bool spring) {
+  SpringCase c;
+  const IntegralRowOptions io;
+  c.allowance = integral_rows_allowance({&rec}, {&est}, io, prior, nullptr, true);
+  c.data = pendulum_idm_data(spring);
+  append_pendulum_integral_rows(rec, est, io, c.data, {}, c.allowance);
+  c.box = PolytopeHull(c.data, {0.0, 0.0}).hull(prior);
+  return c;
+}
+
+ParamBox spring_prior(double largest) {
+  ParamBox prior = default_identification_prior();
+  prior.push_back(Interval(0.0, largest));
+  return prior;
+}
+
+// furuta-pendulum+spring (the torque -ks y1 on the arm) on scipy's recording of a plant with
+// ks = 2 mN m/rad (tests/identify/fixtures/spring_100hz): its rows hold the truth with no
+// allowance, its box holds all 8 parameters and proves the spring there; the SPEC's model takes
+// the spring it lacks into its automatic allowance, and its box is the wider for it. On the plant
+// without a spring (white_noise_100hz) the spring model's box holds ks = 0 and is as narrow as
+// the SPEC model's; with ks in [0, 0] its rows are the SPEC model's.
+TEST(Identify, TheArmSpringModelFindsTheSpringAndHoldsTheTruth) {
+  const auto [path, rec, p] = load_fixture("spring_100hz");
+  ASSERT_EQ(p.size(), 8u);
+  const DerivativeEstimate est = estimate_derivatives(rec);
+  const SpringCase with = held_rows_box(rec, est, spring_prior(0.02), true);
+  EXPECT_EQ(with.data.param_names.back(), "ks");
+  const auto eps = needed_eps(with.data, p);
+  EXPECT_EQ(eps[0], 0.0);
+  EXPECT_EQ(eps[1], 0.0);
+  ASSERT_FALSE(with.box[0].is_empty());
+  std::printf(
+      "[figure] spring_100hz, the spring model: arm allowance %.3g N*m (0.2 s); box (width "
+      "/ truth):",
+      with.allowance.front()[0]);
+  for (std::size_t j = 0; j < with.box.size(); ++j)
+    std::printf(" [%.3g, %.3g] (%.2f)", with.box[j].lo(), with.box[j].hi(),
+                with.box[j].width() / p[j]);
+  std::printf("\n");
+  for (std::size_t j = 0; j < with.box.size(); ++j) EXPECT_TRUE(with.box[j].contains(p[j])) << j;
+  EXPECT_GT(with.box[7].lo(), 0.5 * p[7]);     // the spring is proved
+  EXPECT_LT(with.box[7].width(), 0.5 * p[7]);  // ks
+  EXPECT_LT(with.box[1].width(), 0.4 * p[1]);  // mu2
+  // The SPEC's model lacks the spring: its automatic allowance takes it in (the rows' own
+  // intervals at the truth are wide enough for 2 mN m/rad), and its box is wider.
+  const std::vector<double> p7(p.begin(), p.begin() + 7);
+  const SpringCase without = held_rows_box(rec, est, default_identification_prior(), false);
+  const auto eps7 = needed_eps(without.data, p7);
+  std::printf(
+      "[figure]   the SPEC model: the truth needs %.3g N*m on the arm; automatic %.3g; mu2 "
+      "[%.3g, %.3g]\n",
+      eps7[0], without.allowance.front()[0], without.box[1].lo(), without.box[1].hi());
+  EXPECT_GT(without.allowance.front()[0], 5.0 * with.allowance.front()[0]);
+  EXPECT_GT(without.box[1].width(), 3.0 * with.box[1].width());
+  // Least squares with the spring finds it (its IDM centres come from filters the held input
+  // refutes, so its inertias are biased: mu2 23 % low here).
+  IdmData every = pendulum_idm_data(true);
+  append_pendulum_idm(rec, est, every, true);
+  const LsmiResult lsmi = lsmi_pendulum(every);
+  ASSERT_EQ(lsmi.p.size(), 8u);
+  EXPECT_EQ(lsmi.parameters, 8);
+  std::printf("[figure]   LSMI with the spring: ks %.3g, mu2 %.3g\n", lsmi.p[7], lsmi.p[1]);
+  EXPECT_NEAR(lsmi.p[7], p[7], 0.15 * p[7]);
+
+  // No spring in the plant: ks's box holds 0, and the rest is as narrow as without it.
+  const auto [path0, rec0, p0] = load_fixture("white_noise_100hz");
+  const DerivativeEstimate est0 = estimate_derivatives(rec0);
+  const SpringCase s0 = held_rows_box(rec0, est0, spring_prior(0.02), true);
+  const SpringCase n0 = held_rows_box(rec0, est0, default_identification_prior(), false);
+  ASSERT_FALSE(s0.box[0].is_empty());
+  EXPECT_EQ(s0.box[7].lo(), 0.0);
+  EXPECT_LT(s0.box[7].hi(), 0.05 * p[7]);
+  for (std::size_t j = 0; j < 7; ++j) EXPECT_TRUE(s0.box[j].contains(p0[j])) << j;
+  EXPECT_LT(s0.box[1].width(), 1.05 * n0.box[1].width());
+  // ks in [0, 0]: the SPEC model's rows, its hull (up to the certificates' last bits).
+  const SpringCase zero = held_rows_box(rec0, est0, spring_prior(0.0), true);
+  for (std::size_t j = 0; j < 7; ++j) {
+    EXPECT_NEAR(zero.box[j].lo(), n0.box[j].lo(), 1e-9 * n0.box[j].hi()) << j;
+    EXPECT_NEAR(zero.box[j].hi(), n0.box[j].hi(), 1e-9 * n0.box[j].hi()) << j;
+  }
 }
 
 TEST(Identify, RealQubeRecordingsGiveABoxAndTheFreeArmFrequency) {

@@ -201,5 +201,61 @@ TEST(IntegralRows, NarrowTheRealQubeBoxThroughTheMotorModel) {
     EXPECT_LT(both[static_cast<std::size_t>(j)].hi(), 0.1 * idm[static_cast<std::size_t>(j)].hi());
 }
 
+// The QUBE's arm spring: with ks as the 8th parameter (furuta-pendulum+spring, ks in [0, 20]
+// mN m/rad) the automatic allowances fall by more than half, the set's ks excludes 0, and its
+// box holds the least-squares scale (mu2 2.6e-4) that the SPEC model's box excludes.
+TEST(IntegralRows, TheQubeArmSpringIsProvedAndHalvesTheAllowances) {
+  const std::filesystem::path dir =
+      std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
+  std::vector<Recording> recs;
+  std::vector<DerivativeEstimate> ests;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    recs.push_back(import_qube_servo2(entry.path().string()));
+    ests.push_back(estimate_derivatives(recs.back()));
+  }
+  std::vector<const Recording*> rp;
+  std::vector<const DerivativeEstimate*> ep;
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    rp.push_back(&recs[i]);
+    ep.push_back(&ests[i]);
+  }
+  const IntegralRowOptions o;
+  struct Model {
+    ParamBox prior;
+    IntegralAllowance falls, held;
+    ParamBox box;
+  };
+  auto identify = [&](bool spring) {
+    Model m;
+    m.prior = default_identification_prior();
+    if (spring) m.prior.push_back(Interval(0.0, 0.02));
+    m.falls = integral_rows_allowance(rp, ep, o, m.prior);
+    m.held = integral_rows_allowance(rp, ep, o, m.prior, nullptr, true);
+    IdmData data = pendulum_idm_data(spring);
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      append_pendulum_idm(recs[i], ests[i], data);
+      append_pendulum_integral_rows(recs[i], ests[i], o, data, m.falls, m.held);
+    }
+    m.box = PolytopeHull(data, {0.0, 0.0}).hull(m.prior);
+    return m;
+  };
+  const Model spec = identify(false), spring = identify(true);
+  ASSERT_FALSE(spec.box[0].is_empty());
+  ASSERT_FALSE(spring.box[0].is_empty());
+  std::printf(
+      "[figure] QUBE train, arm allowances at 0.2 s (falls, held input): SPEC model %.3g, %.3g; "
+      "with the spring %.3g, %.3g N*m; ks [%.3g, %.3g] N*m/rad; mu2 [%.3g, %.3g] against [%.3g, "
+      "%.3g]\n",
+      spec.falls[0][0], spec.held[0][0], spring.falls[0][0], spring.held[0][0], spring.box[7].lo(),
+      spring.box[7].hi(), spring.box[1].lo(), spring.box[1].hi(), spec.box[1].lo(),
+      spec.box[1].hi());
+  EXPECT_LT(spring.falls[0][0], 0.5 * spec.falls[0][0]);
+  EXPECT_LT(spring.held[0][0], 0.5 * spec.held[0][0]);
+  EXPECT_GT(spring.box[7].lo(), 2e-4);
+  EXPECT_LT(spec.box[1].hi(), 2.6e-4);
+  EXPECT_TRUE(spring.box[1].contains(2.6e-4));
+}
+
 }  // namespace
 }  // namespace vnmpc

@@ -9,7 +9,9 @@ held for each sample period:
   - steps_500hz: two slow sines plus a +-1.5 V square wave switching every 1.5 s (out-of-band
     content only around the switches);
   - disturbed_100hz: white noise as above plus an arm disturbance torque of +-10 mN m that
-    switches sign at 3 random times inside every sample period (a model error that is not held).
+    switches sign at 3 random times inside every sample period (a model error that is not held);
+  - spring_100hz: white noise as above on a plant with a spring on the arm, the torque -ks y1
+    with ks = 2 mN m/rad (furuta-pendulum+spring, as the QUBE's residuals show).
 Used by tests/filters/derivative_pipeline_test.cpp and tests/identify/identify_test.cpp: the
 filters' bounds break under such inputs, and the input's own check must say where.
 
@@ -31,10 +33,10 @@ CPR = 2048
 here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures")
 
 
-def rhs(_, y, v, w=0.0):
+def rhs(_, y, v, w=0.0, ks=0.0):
     mu1, mu2, mu3, mu4, mug, fv1, fv2 = (P[k] for k in ("mu1", "mu2", "mu3", "mu4", "mug", "fv1", "fv2"))
     s, c = np.sin(y[2]), np.cos(y[2])
-    tau = KT * (v - KM * y[1]) / RM + w
+    tau = KT * (v - KM * y[1]) / RM + w - ks * y[0]
     m11, m12, m22 = mu2 + mu1 * s * s, mu3 * c, mu4
     r1 = mu3 * s * y[3] ** 2 - 2 * mu1 * s * c * y[1] * y[3] + tau - fv1 * y[1]
     r2 = mu1 * s * c * y[1] ** 2 - fv2 * y[3] - mug * s
@@ -42,9 +44,10 @@ def rhs(_, y, v, w=0.0):
     return [y[1], (m22 * r1 - m12 * r2) / det, y[3], (m11 * r2 - m12 * r1) / det]
 
 
-def record(name, fs, seconds, voltage, disturbance=None):
+def record(name, fs, seconds, voltage, disturbance=None, ks=0.0):
     """disturbance: (W, rng): an arm torque of +-W N m that switches sign at 3 random times in
-    every sample period (not held: the model error a tube must hold as varying)."""
+    every sample period (not held: the model error a tube must hold as varying); ks: the arm's
+    spring (N m/rad)."""
     n = int(round(seconds * fs)) + 1
     v = voltage(np.arange(n) / fs)
     y, h = np.zeros(4), 1.0 / fs
@@ -52,10 +55,10 @@ def record(name, fs, seconds, voltage, disturbance=None):
     rows, states = [], []
     for k in range(n):
         rows.append((k * h, np.floor(y[0] / step) * step, np.floor(y[2] / step) * step, v[k]))
-        before, after = rhs(0, y, v[k - 1] if k > 0 else v[k]), rhs(0, y, v[k])
+        before, after = rhs(0, y, v[k - 1] if k > 0 else v[k], 0.0, ks), rhs(0, y, v[k], 0.0, ks)
         states.append((k * h, *y, before[1], after[1], before[3], after[3]))
         if disturbance is None:
-            y = solve_ivp(rhs, (0, h), y, args=(v[k],), rtol=1e-11, atol=1e-13).y[:, -1]
+            y = solve_ivp(rhs, (0, h), y, args=(v[k], 0.0, ks), rtol=1e-11, atol=1e-13).y[:, -1]
             continue
         big_w, rng = disturbance
         cuts = np.concatenate(([0.0], np.sort(rng.uniform(0.0, h, 3)), [h]))
@@ -78,8 +81,11 @@ def record(name, fs, seconds, voltage, disturbance=None):
         json.dump({"encoder_cpr": CPR, "encoder_convention": "floor", "actuator": "voltage",
                    "kt": KT, "km": KM, "rm": RM}, f, indent=1)
     with open(name + ".truth.json", "w") as f:
-        json.dump({"model": "furuta-pendulum", "simulator": "scipy solve_ivp, rtol 1e-11",
-                   "parameters": {k: [x, x] for k, x in P.items()}}, f, indent=1)
+        truth = {k: [x, x] for k, x in P.items()}
+        if ks > 0.0:
+            truth["ks"] = [ks, ks]
+        json.dump({"model": "furuta-pendulum+spring" if ks > 0.0 else "furuta-pendulum",
+                   "simulator": "scipy solve_ivp, rtol 1e-11", "parameters": truth}, f, indent=1)
 
 
 os.makedirs(here, exist_ok=True)
@@ -89,4 +95,6 @@ record("steps_500hz", 500.0, 6.0, lambda t: 1.5 * np.sin(2 * np.pi * 0.7 * t) + 
        + 1.5 * np.where(np.floor(t / 1.5) % 2 == 0, 1.0, -1.0))
 record("disturbed_100hz", 100.0, 6.0, lambda t: np.random.default_rng(3).uniform(-2.5, 2.5, t.size),
        (0.01, np.random.default_rng(4)))
+record("spring_100hz", 100.0, 15.0, lambda t: np.random.default_rng(5).uniform(-2.5, 2.5, t.size),
+       ks=2.0e-3)
 print("wrote", here)

@@ -1,6 +1,9 @@
 #include "model/parameter_set.h"
 
 #include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -112,6 +115,54 @@ TEST(ParameterSet, LoadNamesMissingFiles) {
   FurutaPendulum m;
   EXPECT_THROW(load_parameter_set("/nonexistent/p.json", m), ParameterFileError);
   EXPECT_EQ(load_parameter_set("paper", m).values.size(), 7u);
+}
+
+// The pendulum's two models: a file names which (furuta-pendulum+spring adds ks, the arm's
+// spring), load_pendulum_parameter_set reads either, and the spring model with ks = 0 is the
+// SPEC's model while ks adds the torque -ks y1 on the arm.
+TEST(ParameterSet, ThePendulumFilesNameTheirModelWithOrWithoutTheArmSpring) {
+  const std::string dir = ::testing::TempDir();
+  const std::string spring_file = dir + "/spring.json", plain_file = dir + "/plain.json";
+  std::string spring_text = kGood;
+  spring_text.replace(spring_text.find("furuta-pendulum"), 15, "furuta-pendulum+spring");
+  spring_text.insert(spring_text.rfind("}}"), ", \"ks\": [1e-3, 2e-3]");
+  {
+    std::ofstream(spring_file) << spring_text;
+    std::ofstream(plain_file) << kGood;
+  }
+  const ParameterSet s = load_pendulum_parameter_set(spring_file);
+  EXPECT_EQ(s.model, "furuta-pendulum+spring");
+  ASSERT_EQ(s.values.size(), 8u);
+  EXPECT_EQ(s["ks"], Interval(1e-3, 2e-3));
+  EXPECT_EQ(load_pendulum_parameter_set(plain_file).values.size(), 7u);
+  EXPECT_EQ(load_pendulum_parameter_set("paper").values.size(), 7u);
+  // The SPEC's model refuses a spring file, naming where.
+  try {
+    load_parameter_set(spring_file, FurutaPendulum());
+    ADD_FAILURE() << "a spring file read as the SPEC's model";
+  } catch (const ParameterFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("spring.json:1:"), std::string::npos) << e.what();
+  }
+  ASSERT_NE(furuta_pendulum_model("furuta-pendulum+spring"), nullptr);
+  EXPECT_EQ(furuta_pendulum_model("furuta-pendulum+spring")->n_params(), 8);
+  EXPECT_EQ(furuta_pendulum_model("nope"), nullptr);
+
+  const FurutaPendulum plain;
+  const FurutaPendulumSpring spring;
+  const double p[8] = {1e-4, 3.2e-4, 1.45e-4, 1.4e-4, 0.017, 1.5e-4, 1.3e-5, 0.0};
+  const double y[4] = {0.7, -1.3, 2.1, 0.4}, u[1] = {0.05};
+  double a[4], b[4];
+  plain.rhs(y, u, p, a);
+  spring.rhs(y, u, p, b);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(a[i], b[i]) << i;
+  // With ks, the same as the SPEC's model under the input tau - ks y1.
+  double pk[8];
+  std::copy(p, p + 8, pk);
+  pk[7] = 2e-3;
+  const double u_spring[1] = {u[0] - pk[7] * y[0]};
+  plain.rhs(y, u_spring, p, a);
+  spring.rhs(y, u, pk, b);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(a[i], b[i], 1e-12 * (1.0 + std::fabs(a[i]))) << i;
 }
 
 }  // namespace
