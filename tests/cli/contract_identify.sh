@@ -106,7 +106,8 @@ done
 expect 2 "identify --arm-spring with a spring prior" -- "$vnmpc" identify "$sp" --out "$tmp/id_sp_bad" --prior "$tmp/id_sp/sivia.json" --arm-spring 0.01
 expect_one_line "identify --arm-spring with a spring prior"
 [ ! -e "$tmp/id_sp_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: identify wrote output for --arm-spring with a spring prior"; }
-expect 2 "control a spring model's set" -- "$vnmpc" control --params "$tmp/id_sp/lsmi.json" --y0 0,0,0,0 --t-end 0.032 --no-png --out "$tmp/ctl_sp"
-expect_one_line "control a spring model's set"
-grep -q 'lsmi.json:[0-9]*:[0-9]*: expected model "furuta-pendulum", got "furuta-pendulum+spring"' "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control of a spring set: $(cat "$tmp/err")"; }
-[ ! -e "$tmp/ctl_sp" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control wrote output for a spring set"; }
+expect 0 "control on the spring model" -- "$vnmpc" -q control --params "${sp%.csv}.truth.json" --y0 0,0,0,0 --t-end 0.032 --no-png --out "$tmp/ctl_sp"
+grep -q '"steps": 2' "$tmp/ctl_sp/summary.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control on the spring model: summary.json"; }
+expect 2 "control, a plant of the other model" -- "$vnmpc" control --params "${sp%.csv}.truth.json" --plant-params paper --y0 0,0,0,0 --t-end 0.032 --no-png --out "$tmp/ctl_sp2"
+expect_one_line "control, a plant of the other model"
+[ ! -e "$tmp/ctl_sp2" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control wrote output for a plant of the other model"; }

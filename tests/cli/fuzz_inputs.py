@@ -86,6 +86,9 @@ def main():
     point = json.dumps({'model': 'furuta-pendulum', 'parameters': truth['parameters']}, indent=2)
     box = json.dumps({'model': 'furuta-pendulum', 'parameters': {
         k: [v[0] * 0.98, v[1] * 1.02] for k, v in truth['parameters'].items()}}, indent=2)
+    # The model with the arm's spring: the same point and ks.
+    spring = json.dumps({'model': 'furuta-pendulum+spring', 'parameters': dict(
+        truth['parameters'], ks=[0.002, 0.002])}, indent=2)
     # A held white-noise voltage (scipy): identify builds the arm's held-input rows on it.
     fixtures = os.path.join(a.source, 'tests', 'identify', 'fixtures')
     noise = open(os.path.join(fixtures, 'white_noise_100hz.csv')).read()
@@ -121,14 +124,14 @@ def main():
             files = {'r.csv': head(recording, 200), 'r.meta.json': mutate(rng, meta)}
             args = ['filter', '@r.csv', '--out', '@o.csv']
         elif kind == 'params':
-            files = {'p.json': mutate(rng, rng.choice([point, box]))}
+            files = {'p.json': mutate(rng, rng.choice([point, box, spring]))}
             args = rng.choice([
                 ['simulate', '--params', '@p.json', '--y0', '0,0,1,0', '--t-end', '0.05', '--out',
                  '@t.csv'],
                 ['control', '--params', '@p.json', '--y0', '0,0,0,0', '--t-end', '0.03', '--out',
                  '@run']])
         elif kind == 'prior':  # a parameter file in another role: identify's prior, the plant
-            files = {'p.json': point, 'q.json': mutate(rng, rng.choice([point, box])),
+            files = {'p.json': point, 'q.json': mutate(rng, rng.choice([point, box, spring])),
                      'r.csv': recording, 'r.meta.json': meta}
             args = rng.choice([
                 ['identify', '@r.csv', '--out', '@id', '--method', 'idm', '--max-seconds', '1',
@@ -178,7 +181,9 @@ def main():
                  v()],
                 ['identify', '@w.csv', '--out', '@id', '--method', 'idm', '--max-seconds', '1',
                  '--integral-windows', '0.2', '--held-acceleration',
-                 rng.choice([v(), v() + ',' + v(), 'auto', 'off'])]])
+                 rng.choice([v(), v() + ',' + v(), 'auto', 'off'])],
+                ['identify', '@w.csv', '--out', '@id', '--method', 'idm', '--max-seconds', '1',
+                 '--integral-windows', '0.2', '--arm-spring', v()]])
             files = {'p.json': point, 'r.csv': head(recording, 200), 'r.meta.json': meta,
                      'w.csv': noise, 'w.meta.json': noise_meta}
         return kind, files, args
