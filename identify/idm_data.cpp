@@ -60,7 +60,7 @@ void append_pendulum_idm(const Recording& rec, const DerivativeEstimate& est, Id
                          bool every_sample) {
   static const PendulumIdmGraph<FurutaPendulumDynamics> plain;  // immutable after construction
   static const PendulumIdmGraph<FurutaPendulumSpringDynamics> spring;
-  if (data.param_names.empty()) data = pendulum_idm_data(false);
+  if (data.param_names.empty()) data.param_names = pendulum_idm_data(false).param_names;
   const ExprGraph& graph = has_arm_spring(data) ? spring.graph : plain.graph;
   const int np = static_cast<int>(data.param_names.size());
   const std::vector<Interval> tau = measured_torque(rec, est);

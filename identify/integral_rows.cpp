@@ -117,7 +117,7 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
     }
   }
   const bool voltage = rec.meta.actuator == ActuatorKind::kVoltage;
-  if (data.param_names.empty()) data = pendulum_idm_data(false);
+  if (data.param_names.empty()) data.param_names = pendulum_idm_data(false).param_names;
   const bool spring = has_arm_spring(data);
   const std::size_t n_params = data.param_names.size();
   // Jerks from the whole recording (Bernstein's inequality needs the global bound); speeds and
@@ -182,6 +182,8 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
     }
     const double dt_err = rec.meta.time_uncertainty;
     const double m_up = options.margin * (1.0 + 1e-12);
+    // The arm's readings of the window at hand, for the spring's column (filled per window).
+    std::vector<Interval> q1_window(spring ? n : 0);
     const double h_mean = (s.t.back() - s.t.front()) / static_cast<double>(n - 1);
     for (std::size_t w = 0; w < options.windows.size(); ++w) {
       const double length = options.windows[w];
@@ -327,9 +329,8 @@ int append_rows(const Recording& rec, const DerivativeEstimate& est,
                  : second_difference(sn[a], sn[m], sn[b]);  // mu3: D2[sin q2]
         arm.a[5] = f1;                                      // fv1
         if (spring) {                                       // ks: int K q1
-          std::vector<Interval> q1(n);
-          for (std::size_t i = a; i <= b; ++i) q1[i] = reading(i, 0);
-          arm.a[FurutaPendulumSpringDynamics::kKs] = kernel_integral(q1, d1, a1);
+          for (std::size_t i = a; i <= b; ++i) q1_window[i] = reading(i, 0);
+          arm.a[FurutaPendulumSpringDynamics::kKs] = kernel_integral(q1_window, d1, a1);
         }
         arm.b = -torque;
         arm.equation = 0;
