@@ -414,12 +414,17 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
     }
     const std::string fig = "fig3_" + std::to_string(k + 1) + ".png";
     const reports::CoverageRow empty;
+    // Beside the IA set: the LSMI point, or on the QUBE the point with the box's allowance (the
+    // bare point is refuted within 0.16 s on its white-noise files).
+    const std::size_t second = d.qube && sets.size() > 2 ? 2 : 1;
+    const bool two = sets.size() > second;
     const auto png = reports::coverage_figure(
-        one.front(), one.size() > 1 ? one[1] : empty,
-        "Fig. 3 " + d.validation_names[k] + ": measured y3, " + sets.front().name + " and " +
-            (sets.size() > 1 ? sets[1].name : std::string("")) + " tubes" +
-            (d.qube ? " (0.16 s restarts)" : ""),
-        sets.front().name + " tube", sets.size() > 1 ? sets[1].name + " tube" : "");
+        one.front(), two ? one[second] : empty,
+        // (On the QUBE the legend names the sets: the title would not fit them.)
+        d.qube ? "Fig. 3 " + d.validation_names[k] + ": measured y3 and the 0.16 s restarts' tubes"
+               : "Fig. 3 " + d.validation_names[k] + ": measured y3, " + sets.front().name +
+                     " and " + (two ? sets[second].name : std::string("")) + " tubes",
+        sets.front().name + " tube", two ? sets[second].name + " tube" : "");
     out.add(dir / fig, std::string(png.begin(), png.end()));
   }
   out.add(dir / "table2.csv", csv.str());
