@@ -105,6 +105,11 @@ struct FurutaPendulumDynamics {
   static void inverse_dynamics(const T* y, const T* dd, const T* u, const T* p, T* e) {
     T m[3], r[2];
     mechanics(y, u, p, m, r);
+    residual(m, r, dd, e);
+  }
+  /// e = M dd - R from the mass matrix and right-hand side.
+  template <class T>
+  static void residual(const T* m, const T* r, const T* dd, T* e) {
     e[0] = m[0] * dd[0] + m[1] * dd[1] - r[0];
     e[1] = m[1] * dd[0] + m[2] * dd[1] - r[1];
   }
@@ -163,8 +168,7 @@ struct FurutaPendulumSpringDynamics {
   static void inverse_dynamics(const T* y, const T* dd, const T* u, const T* p, T* e) {
     T m[3], r[2];
     mechanics(y, u, p, m, r);
-    e[0] = m[0] * dd[0] + m[1] * dd[1] - r[0];
-    e[1] = m[1] * dd[0] + m[2] * dd[1] - r[1];
+    FurutaPendulumDynamics::residual(m, r, dd, e);
   }
 };
 

@@ -156,16 +156,23 @@ TEST(IntegralRows, BringTheIdealPlantsHullBelowThePapersWidths) {
     }
 }
 
-TEST(IntegralRows, NarrowTheRealQubeBoxThroughTheMotorModel) {
-  const std::filesystem::path dir =
-      std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
-  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
+// The QUBE's training recordings in `dir`, each with its filtered estimate.
+std::pair<std::vector<Recording>, std::vector<DerivativeEstimate>> load_qube_training(
+    const std::filesystem::path& dir) {
   std::vector<Recording> recs;
   std::vector<DerivativeEstimate> ests;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     recs.push_back(import_qube_servo2(entry.path().string()));
     ests.push_back(estimate_derivatives(recs.back()));
   }
+  return {std::move(recs), std::move(ests)};
+}
+
+TEST(IntegralRows, NarrowTheRealQubeBoxThroughTheMotorModel) {
+  const std::filesystem::path dir =
+      std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
+  auto [recs, ests] = load_qube_training(dir);
   std::vector<const Recording*> rp;
   std::vector<const DerivativeEstimate*> ep;
   IdmData data;
@@ -208,12 +215,7 @@ TEST(IntegralRows, TheQubeArmSpringIsProvedAndHalvesTheAllowances) {
   const std::filesystem::path dir =
       std::filesystem::path(VNMPC_SHARED_DATA) / "qube-servo2" / "train";
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
-  std::vector<Recording> recs;
-  std::vector<DerivativeEstimate> ests;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    recs.push_back(import_qube_servo2(entry.path().string()));
-    ests.push_back(estimate_derivatives(recs.back()));
-  }
+  auto [recs, ests] = load_qube_training(dir);
   std::vector<const Recording*> rp;
   std::vector<const DerivativeEstimate*> ep;
   for (std::size_t i = 0; i < recs.size(); ++i) {
