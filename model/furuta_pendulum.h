@@ -82,6 +82,17 @@ struct FurutaPendulumDynamics {
   static std::vector<Interval> input_limits() {
     return {inner(-Interval::decimal("8.05"), Interval::decimal("8.05"))};
   }
+  /// The torque a DC motor (tau = kt (V - km y2) / rm) delivers at every arm speed within the
+  /// state limits (|y2| <= 52.4 rad/s) with |V| <= v_max: |tau| <= kt (v_max - km 52.4) / rm,
+  /// rounded inward, so every torque of the box is reachable by a voltage within the limit
+  /// whatever the arm's admissible speed. For the QUBE-Servo 2 (kt = km = 0.042, rm = 8.4 ohm) at
+  /// 10 V: 0.0390 N*m. Empty when the back-EMF at the speed limit uses up v_max.
+  static std::vector<Interval> motor_input_limits(double v_max, double kt, double km, double rm) {
+    const Interval speed = Interval::decimal("52.4");
+    const Interval tau = Interval(kt) * (Interval(v_max) - Interval(km) * speed) / Interval(rm);
+    if (!(tau.lo() > 0.0)) return {Interval::empty()};
+    return {Interval(-tau.lo(), tau.lo())};
+  }
   /// The paper's reference: upright, y3 in [pi - 0.1, pi + 0.1] (rounded inward), arm and speeds
   /// at 0.
   static std::vector<Interval> upright_reference() {

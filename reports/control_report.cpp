@@ -99,6 +99,10 @@ nlohmann::json control_summary_json(const ControlRecord& r) {
                        {"periods_overrun", s.periods_overrun}};
   j["period"] = r.problem->period;
   j["horizon"] = r.problem->horizon;
+  nlohmann::json limits = nlohmann::json::array();
+  for (const Interval& u : r.problem->input_limits) limits.push_back({u.lo(), u.hi()});
+  j["input_limits"] = limits;
+  j["tolerance"] = r.problem->tolerance;
   j["guarantee_checks"] = {{"checks", s.checks},
                            {"prediction_escapes", s.prediction_escapes},
                            {"plan_escapes", s.plan_escapes},

@@ -62,12 +62,6 @@ IdentificationResult identify_pendulum(const std::vector<Recording>& recs,
     append_pendulum_idm(recs[i], ests[i], every, true);
   }
   r.lsmi = lsmi_pendulum(every);
-  if (spring) {
-    IdmData every_spec = pendulum_idm_data(false);
-    for (std::size_t i = 0; i < recs.size(); ++i)
-      append_pendulum_idm(recs[i], ests[i], every_spec, true);
-    r.lsmi_spec = lsmi_pendulum(every_spec);
-  }
   const LsmiResult& lsmi = r.lsmi;
   progress("identify: LSMI " + lsmi.report);
   if (lsmi.rank < lsmi.parameters) progress("identify: " + lsmi_rank_note(lsmi));

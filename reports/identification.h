@@ -41,10 +41,6 @@ struct IdentificationSettings {
 struct IdentificationResult {
   IdmData data;
   LsmiResult lsmi;
-  /// With the arm's spring (an 8-parameter prior), the SPEC model's least squares as well: a
-  /// point of the model without the spring, for a consumer that needs one (the demo's controller
-  /// on the QUBE); otherwise empty.
-  LsmiResult lsmi_spec;
   Paving paving;
   SiviaSummary summary;
   ParamBox idm_hull, exact, oe_box, hull;  ///< hull: the answer (empty: inconsistent)

@@ -31,6 +31,10 @@ struct ControlOptions {
   int np = 10;
   double tc = 0.016;
   double tol = 0.25;
+  bool tol_given = false;
+  double input_limit = 0.0;    // N*m; 0: the paper's 8.05
+  double voltage_limit = 0.0;  // V; 0: none
+  std::string motor = "0.042,0.042,8.4";
   int threads = 1;
   std::string weights;
   std::string input_weight = "1";
@@ -88,12 +92,39 @@ int run_control(const ControlOptions& o) {
                      ? std::clamp(x.lo() + unit(rng) * (x.hi() - x.lo()), x.lo(), x.hi())
                      : x.mid());
 
-  NmpcProblem problem = make_nmpc_problem(
-      model, params.values, FurutaPendulumDynamics::state_limits(),
-      FurutaPendulumDynamics::input_limits(), FurutaPendulumDynamics::upright_reference());
+  // The input's limits: the paper's 8.05 N*m, a torque, or a voltage through the DC motor.
+  if (o.input_limit > 0.0 && o.voltage_limit > 0.0)
+    throw UsageError("give at most one of --input-limit and --voltage-limit");
+  std::vector<Interval> input_limits = FurutaPendulumDynamics::input_limits();
+  std::string limit_text = "the paper's |tau| <= 8.05 N*m";
+  if (o.input_limit > 0.0) {
+    input_limits = {Interval(-o.input_limit, o.input_limit)};
+    limit_text = "|tau| <= " + reports::fmt(o.input_limit, 4) + " N*m";
+  } else if (o.voltage_limit > 0.0) {
+    const std::vector<double> motor = parse_numbers(o.motor, "--motor", 3, 3);
+    if (!(motor[0] > 0.0 && motor[1] >= 0.0 && motor[2] > 0.0))
+      throw UsageError("--motor: expected kt > 0, km >= 0 and rm > 0, got '" + o.motor + "'");
+    input_limits =
+        FurutaPendulumDynamics::motor_input_limits(o.voltage_limit, motor[0], motor[1], motor[2]);
+    if (input_limits[0].is_empty())
+      throw UsageError("--voltage-limit " + reports::fmt(o.voltage_limit, 4) +
+                       ": the motor's back-EMF at the arm's speed limit (52.4 rad/s) takes all of "
+                       "it; give more volts or a smaller km in --motor");
+    limit_text = "|tau| <= " + reports::fmt(input_limits[0].hi(), 4) + " N*m (" +
+                 reports::fmt(o.voltage_limit, 4) +
+                 " V through the motor at every arm speed within 52.4 rad/s)";
+  }
+  NmpcProblem problem =
+      make_nmpc_problem(model, params.values, FurutaPendulumDynamics::state_limits(), input_limits,
+                        FurutaPendulumDynamics::upright_reference());
   problem.horizon = o.np;
   problem.period = o.tc;
-  problem.tolerance = o.tol;
+  // The bisection tolerance: given, or the paper's 0.25 N*m scaled with the input's range (its
+  // width / 64, which is 0.25 for the paper's range).
+  problem.tolerance =
+      o.tol_given
+          ? o.tol
+          : (o.input_limit > 0.0 || o.voltage_limit > 0.0 ? input_limits[0].width() / 64.0 : o.tol);
   if (o.weights == "paper") {
     problem.state_weights.assign(4, 1000.0);
   } else {
@@ -164,7 +195,8 @@ int run_control(const ControlOptions& o) {
          (o.plant_params.empty()
               ? (o.plant_seed >= 0 ? "drawn by seed " + std::to_string(o.plant_seed)
                                    : std::string("at the box midpoint"))
-              : o.plant_params));
+              : o.plant_params) +
+         ", input " + limit_text);
   const ClosedLoopResult result =
       run_closed_loop(controller, observer, plant, copt, [&](const ClosedLoopStep& s) {
         std::ostringstream line;
@@ -231,9 +263,26 @@ Subcommand add_control(CLI::App& root) {
   app->add_option("--tc", o->tc, "Control period (s)")
       ->capture_default_str()
       ->check(positive_value());
-  app->add_option("--tol", o->tol, "Bisection tolerance on the input (N*m)")
-      ->capture_default_str()
+  app->add_option_function<double>(
+         "--tol",
+         [o](double v) {
+           o->tol = v;
+           o->tol_given = true;
+         },
+         "Bisection tolerance on the input (N*m; default 0.25, or with --input-limit or "
+         "--voltage-limit the input's range / 64)")
       ->check(positive_value());
+  app->add_option("--input-limit", o->input_limit,
+                  "Torque limit |tau| <= this (N*m); default the paper's 8.05")
+      ->check(positive_value());
+  app->add_option("--voltage-limit", o->voltage_limit,
+                  "Voltage limit |V| <= this (V) through the DC motor (--motor): the torque it "
+                  "gives at every arm speed within the 52.4 rad/s limit (the QUBE at 10 V: "
+                  "0.039 N*m)")
+      ->check(positive_value());
+  app->add_option("--motor", o->motor,
+                  "The motor's kt (N*m/A), km (V*s/rad) and rm (ohm) for --voltage-limit")
+      ->capture_default_str();
   app->add_option("--threads", o->threads, "Threads for the two halves of a bisection (1 or 2)")
       ->capture_default_str()
       ->check(within(1, 2));

@@ -36,6 +36,8 @@ namespace {
 
 // The QUBE's prior on its arm spring (N*m/rad): [0, this].
 constexpr double kQubeArmSpringLimit = 0.02;
+// The QUBE controller's voltage limit (V); the recordings reach 4 V, vnmpc control takes any.
+constexpr double kQubeVoltageLimit = 10.0;
 
 struct DemoOptions {
   std::string out = "vnmpc-demo";
@@ -458,24 +460,35 @@ StageResult coverage_stage(const DemoData& d, const reports::IdentificationResul
 }
 
 // Figs. 4-5: the validated NMPC in closed loop, from hanging and from [149, 150] deg.
-StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationResult& id,
+StageResult control_stage(const DemoData& d, const reports::IdentificationResult& id,
                           reports::OutputSet& out, const std::filesystem::path& dir,
                           const Progress& progress, std::vector<std::string>& summary_rows) {
   StageResult r{"validated NMPC (Figs. 4-5)", true, {}};
-  // The SPEC model's LSMI point. On the QUBE, identified with the arm's spring, the spring
-  // model's point swings up from rest with 3 of 63 steps proved (the search finds no proof
-  // after 48 ms within its budget: docs/nmpc.md), so the controller keeps the SPEC model.
-  const FurutaPendulum model;
-  const LsmiResult& lsmi = id.lsmi_spec.p.empty() ? id.lsmi : id.lsmi_spec;
+  // The LSMI point of the identified model. On the QUBE (identified with the arm's spring) the
+  // input is limited to what its motor gives at 10 V at every admissible arm speed (0.039 N m):
+  // under the paper's 8.05 N m the spring model's point got 3 of 63 steps proved, its swing a
+  // kick of 0.3 N m on an arm of 2.8e-4 kg m^2 (docs/nmpc.md).
+  const LsmiResult& lsmi = id.lsmi;
+  const OdeModel& model =
+      *furuta_pendulum_model(d.qube && lsmi.p.size() == 8 ? FurutaPendulumSpringDynamics::kName
+                                                          : FurutaPendulumDynamics::kName);
+  std::vector<Interval> input_limits = FurutaPendulumDynamics::input_limits();
+  double volts = 0.0;
+  if (d.qube && !d.train.empty()) {
+    const RecordingMeta& meta = d.train.front().meta;
+    volts = kQubeVoltageLimit;
+    input_limits = FurutaPendulumDynamics::motor_input_limits(volts, meta.kt, meta.km, meta.rm);
+  }
   std::vector<Interval> point;
   std::vector<double> plant;
   for (double v : lsmi.p) {
     point.push_back(Interval(v));
     plant.push_back(v);
   }
-  NmpcProblem problem = make_nmpc_problem(model, point, FurutaPendulumDynamics::state_limits(),
-                                          FurutaPendulumDynamics::input_limits(),
-                                          FurutaPendulumDynamics::upright_reference());
+  NmpcProblem problem =
+      make_nmpc_problem(model, point, FurutaPendulumDynamics::state_limits(), input_limits,
+                        FurutaPendulumDynamics::upright_reference());
+  if (volts > 0.0) problem.tolerance = input_limits[0].width() / 64.0;  // 0.25 of the paper's
   problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
   problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
   const Interval deg = pi() / Interval(180.0);
@@ -495,13 +508,21 @@ StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationRe
         Interval(0.0)}}};
   std::vector<std::vector<std::string>> rows;
   std::ostringstream md;
+  const double t_end = volts > 0.0 ? 3.0 : 1.0;
   md << "The controller's model is the LSMI point of the identification above"
-     << (id.lsmi_spec.p.empty() ? "" : " (of the SPEC model, without the arm's spring)")
+     << (lsmi.p.size() == 8 ? " (with the arm's spring)" : "")
      << " (the identified box "
         "is too wide for a proof within 0.16 s: see docs/nmpc.md), the plant that same model read "
         "through 8192-count encoders; Q = diag(0.1, 0.01, 1000, 0.1), R = 1, the LQR terminal "
         "cost, "
-        "Np = 10, Tc = 16 ms, tol = 0.25 N m, the paper's limits. Every step is searched within a "
+        "Np = 10, Tc = 16 ms, tol = "
+     << reports::fmt(problem.tolerance, 3) << " N m, "
+     << (volts > 0.0 ? "the paper's state limits and the torque the QUBE's motor gives at " +
+                           reports::fmt(volts, 3) + " V at every arm speed within them (|tau| <= " +
+                           reports::fmt(input_limits[0].hi(), 3) + " N m, not the paper's 8.05)"
+                     : std::string("the paper's limits"))
+     << ", " << reports::fmt(t_end, 3)
+     << " s. Every step is searched within a "
         "budget of 200 one-period validated simulations (not seconds, so that two runs agree).\n\n";
   for (const Scenario& sc : scenarios) {
     progress.line("demo: closed loop " + sc.name);
@@ -509,7 +530,7 @@ StageResult control_stage(const DemoData& /*d*/, const reports::IdentificationRe
     ValidatedNmpc controller(problem, nopt);
     GuaranteedObserver observer(model, point, {0, 2}, nopt.integrator);
     ClosedLoopOptions c;
-    c.t_end = 1.0;
+    c.t_end = t_end;
     c.y0_box = sc.y0;
     for (const auto& x : sc.y0) c.y0.push_back(x.mid());
     const double step = 2 * M_PI / 8192;
@@ -660,7 +681,9 @@ int run_demo(const DemoOptions& options) {
         "limited to 4000 boxes, output error to "
      << (d.qube ? 8 : 16)
      << " passes; coverage tubes with at most 4 parameter pieces; the validated NMPC with Np = "
-        "10, Tc = 16 ms, tol = 0.25 N m, a budget of 200 simulations per step. Every budget is "
+        "10, Tc = 16 ms, tol = "
+     << (d.qube ? "1/64 of the input's range" : "0.25 N m")
+     << ", a budget of 200 simulations per step. Every budget is "
         "counted in work, not seconds: two runs give the same tables.\n\n"
      << "| stage | seconds |\n|---|---|\n";
   for (const auto& [name, sec] : times)
@@ -678,8 +701,9 @@ int run_demo(const DemoOptions& options) {
           "has a spring (a cable's pull, which least squares and the automatic allowances show), "
           "so it is identified as furuta-pendulum+spring, ks the 8th parameter in [0, "
        << reports::fmt(kQubeArmSpringLimit, 3)
-       << "] N m/rad: the torque -ks y1 on the arm. Control runs in simulation on the SPEC "
-          "model's least-squares point.\n";
+       << "] N m/rad: the torque -ks y1 on the arm. Control runs in simulation on that model's "
+          "least-squares point, with the torque its motor gives at "
+       << reports::fmt(kQubeVoltageLimit, 3) << " V.\n";
   for (const auto& s : stages) md << "\n## " << s.name << "\n\n" << s.markdown;
   out.add(dir / "report.md", md.str());
   out.commit();

@@ -17,3 +17,25 @@ expect 2 "control bad guide" -- "$vnmpc" control --y0 0,0,0,0 --guide best --out
 expect_one_line "control bad guide"
 expect 2 "control bad threads" -- "$vnmpc" control --y0 0,0,0,0 --threads 3 --out "$tmp/ctl_bad"
 expect_one_line "control bad threads"
+# The input's limit: a torque, or a voltage through the DC motor at every admissible arm speed
+# (the QUBE's motor at 10 V: kt (10 - km 52.4) / rm = 0.038996 N*m); every applied input within it.
+expect 0 "control --voltage-limit" -- "$vnmpc" -q control --y0 0,0,0,0 --t-end 0.16 --no-png --voltage-limit 10 --out "$tmp/ctl_volts"
+python3 - "$tmp/ctl_volts" <<'PY' && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control --voltage-limit: limits or inputs"; }
+import csv, json, sys
+d = sys.argv[1]
+s = json.load(open(d + "/summary.json"))
+lo, hi = s["input_limits"][0]
+exact = 0.042 * (10 - 0.042 * 52.4) / 8.4
+assert -hi == lo and exact - 1e-12 < hi <= exact, (lo, hi)
+assert abs(s["tolerance"] - 2 * hi / 64) < 1e-15, s["tolerance"]
+taus = [float(r["tau"]) for r in csv.DictReader(open(d + "/closed_loop.csv"))]
+assert taus and all(lo <= t <= hi for t in taus), taus
+PY
+expect 0 "control --input-limit" -- "$vnmpc" -q control --y0 0,0,0,0 --t-end 0.032 --no-png --input-limit 0.5 --tol 0.1 --out "$tmp/ctl_tau"
+grep -q '"tolerance": 0.1' "$tmp/ctl_tau/summary.json" && grep -A1 '"input_limits"' "$tmp/ctl_tau/summary.json" | grep -q '\[' && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control --input-limit summary"; }
+for bad in "--voltage-limit 2" "--input-limit 0.5 --voltage-limit 10" "--voltage-limit 10 --motor 0.042,-1,8.4" "--voltage-limit 10 --motor 1,2" "--input-limit -1" "--input-limit nan"; do
+  # shellcheck disable=SC2086
+  expect 2 "control $bad refused" -- "$vnmpc" control --y0 0,0,0,0 --t-end 0.032 $bad --out "$tmp/ctl_bad"
+  expect_one_line "control $bad refused"
+  [ ! -e "$tmp/ctl_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control $bad wrote output"; }
+done

@@ -103,6 +103,58 @@ TEST(ClosedLoop, PointModelCatchesThePendulumFrom149To150Degrees) {
   }
 }
 
+// The QUBE-Servo 2's least-squares point with the arm's spring (`vnmpc identify --format
+// qube-servo2 --arm-spring 0.02` on the training files, rounded to 3 digits) under the torque its
+// motor gives at 10 V at every arm speed within the limits: a tenth of the paper's inertias under
+// 1/200 of its torque. Under the paper's 8.05 N m this point got 3 of 63 steps proved (a kick of
+// 0.3 N m on an arm of 2.8e-4 kg m^2); here it pumps the swing up in about 1.5 s.
+TEST(ClosedLoop, AQubeSizedPendulumUnderItsMotorsTenVoltsSwingsUpWithEveryStepProved) {
+  const std::vector<Interval> limits =
+      FurutaPendulumDynamics::motor_input_limits(10.0, 0.042, 0.042, 8.4);
+  const double exact = 0.042 * (10.0 - 0.042 * 52.4) / 8.4;  // 0.038996
+  ASSERT_EQ(limits.size(), 1u);
+  EXPECT_LE(limits[0].hi(), exact);
+  EXPECT_GT(limits[0].hi(), exact - 1e-12);
+  EXPECT_EQ(limits[0].lo(), -limits[0].hi());
+  EXPECT_TRUE(FurutaPendulumDynamics::motor_input_limits(2.0, 0.042, 0.042, 8.4)[0].is_empty())
+      << "2 V is less than the back-EMF at 52.4 rad/s";
+
+  const FurutaPendulumSpring spring;
+  const std::vector<double> p{8.18e-5, 2.77e-4, 1.28e-4, 1.23e-4,
+                              1.49e-2, 1.55e-4, 1.03e-5, 1.71e-3};
+  std::vector<Interval> point;
+  for (double v : p) point.push_back(Interval(v));
+  NmpcProblem problem = make_nmpc_problem(spring, point, FurutaPendulumDynamics::state_limits(),
+                                          limits, FurutaPendulumDynamics::upright_reference());
+  problem.tolerance = limits[0].width() / 64.0;
+  problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
+  problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
+  NmpcOptions o;
+  ValidatedNmpc controller(problem, o);
+  GuaranteedObserver observer(spring, point, {0, 2}, o.integrator);
+  ClosedLoopOptions c;
+  c.t_end = 2.0;
+  c.y0_box = hanging();
+  c.y0 = {0, 0, 0, 0};
+  const double step = 2 * M_PI / 8192;
+  c.encoders.measured = {0, 2};
+  c.encoders.step = {step, step};
+  const ClosedLoopResult r = run_closed_loop(controller, observer, model_plant(spring, p), c);
+  const ClosedLoopSummary& s = r.summary;
+  EXPECT_GE(s.reached_reference_at, 1.0) << "not a one-swing kick: the torque is the motor's";
+  EXPECT_LE(s.reached_reference_at, 1.8);
+  EXPECT_TRUE(s.constraints_held);  // the applied inputs within the motor's torque too
+  EXPECT_EQ(s.proved_steps, s.steps);
+  EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0);
+  EXPECT_FALSE(s.model_refuted);
+  double largest = 0.0;
+  for (const auto& st : r.steps) largest = std::max(largest, std::fabs(st.applied[0]));
+  EXPECT_LE(largest, limits[0].hi());
+  std::cout << "[figure] QUBE point at 10 V: reached " << s.reached_reference_at << " s, "
+            << s.proved_steps << " of " << s.steps << " proved, largest |u| " << largest
+            << " N m, median step " << s.median_step_seconds * 1e3 << " ms\n";
+}
+
 TEST(ClosedLoop, IdentifiedSizeBoxesSwingUpPlantsDrawnInside) {
   // Boxes of 2 % of the paper's widths (what output-error identification gives, issue 11), the
   // plant drawn inside by seed: proved most of the time, and always safe.
