@@ -114,6 +114,9 @@ int run_control(const ControlOptions& o) {
                  reports::fmt(o.voltage_limit, 4) +
                  " V through the motor at every arm speed within 52.4 rad/s)";
   }
+  if (!std::isfinite(input_limits[0].width()))
+    throw UsageError(std::string(o.input_limit > 0.0 ? "--input-limit" : "--voltage-limit") +
+                     ": expected a limit whose range (twice the torque) is a finite number");
   NmpcProblem problem =
       make_nmpc_problem(model, params.values, FurutaPendulumDynamics::state_limits(), input_limits,
                         FurutaPendulumDynamics::upright_reference());

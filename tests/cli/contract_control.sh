@@ -33,7 +33,7 @@ assert taus and all(lo <= t <= hi for t in taus), taus
 PY
 expect 0 "control --input-limit" -- "$vnmpc" -q control --y0 0,0,0,0 --t-end 0.032 --no-png --input-limit 0.5 --tol 0.1 --out "$tmp/ctl_tau"
 grep -q '"tolerance": 0.1' "$tmp/ctl_tau/summary.json" && grep -A1 '"input_limits"' "$tmp/ctl_tau/summary.json" | grep -q '\[' && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control --input-limit summary"; }
-for bad in "--voltage-limit 2" "--input-limit 0.5 --voltage-limit 10" "--voltage-limit 10 --motor 0.042,-1,8.4" "--voltage-limit 10 --motor 1,2" "--input-limit -1" "--input-limit nan"; do
+for bad in "--voltage-limit 2" "--input-limit 1e308" "--input-limit 0.5 --voltage-limit 10" "--voltage-limit 10 --motor 0.042,-1,8.4" "--voltage-limit 10 --motor 1,2" "--input-limit -1" "--input-limit nan"; do
   # shellcheck disable=SC2086
   expect 2 "control $bad refused" -- "$vnmpc" control --y0 0,0,0,0 --t-end 0.032 $bad --out "$tmp/ctl_bad"
   expect_one_line "control $bad refused"

@@ -171,7 +171,11 @@ def main():
                       ['--encoder-cpr', v()], ['--max-pieces', v()]]),
                 ['control', '--params', '@p.json', '--y0', rng.choice(Y0), '--t-end',
                  rng.choice(['0.03', v()]), '--out', '@run'] + rng.choice(
-                     [[], ['--time-budget', v()], ['--tc', v()], ['--encoder-cpr', v()]]),
+                     [[], ['--time-budget', v()], ['--tc', v()], ['--encoder-cpr', v()],
+                      ['--input-limit', v()], ['--voltage-limit', v()], ['--tol', v()],
+                      ['--voltage-limit', '10', '--motor', rng.choice([v(), v() + ',' + v(),
+                                                                       '0.042,' + v() + ',8.4'])],
+                      ['--input-limit', v(), '--voltage-limit', v()]]),
                 ['filter', '@r.csv', '--out', '@o.csv'] + rng.choice(
                     [['--order', v()], ['--cutoff', v()], ['--numtaps', v()], ['--pass', v()],
                      ['--encoder-cpr', v()], ['--kt', v()], ['--km', v()]]),
