@@ -65,36 +65,6 @@ const FurutaPendulumDisturbed& disturbed_pendulum() {
   return model;
 }
 
-namespace {
-// The pendulum driven through a DC motor: inputs (voltage V, pendulum disturbance w2),
-// tau = kt (V - km y2) / Rm; the mechanics are the pendulum's own, traced.
-std::shared_ptr<const OdeModel> pendulum_voltage_model(double kt, double km, double rm,
-                                                       bool spring) {
-  const std::vector<Variable> params =
-      spring ? FurutaPendulumSpringDynamics::params() : FurutaPendulumDynamics::params();
-  const int np = static_cast<int>(params.size());
-  ExprGraph g(4, 2, np);
-  std::vector<Tracer> y, u, p, dy(4);
-  for (int i = 0; i < 4; ++i) y.emplace_back(&g, g.variable(ExprOp::kState, i));
-  for (int i = 0; i < 2; ++i) u.emplace_back(&g, g.variable(ExprOp::kInput, i));
-  for (int i = 0; i < np; ++i) p.emplace_back(&g, g.variable(ExprOp::kParam, i));
-  const Tracer tau[1] = {Tracer(Interval(kt)) * (u[0] - Tracer(Interval(km)) * y[1]) /
-                         Tracer(Interval(rm))};
-  Tracer m[3], r[2];
-  if (spring)
-    FurutaPendulumSpringDynamics::mechanics(y.data(), tau, p.data(), m, r);
-  else
-    FurutaPendulumDynamics::mechanics(y.data(), tau, p.data(), m, r);
-  r[1] = r[1] + u[1];
-  FurutaPendulumDynamics::solve(y.data(), m, r, dy.data());
-  for (int i = 0; i < 4; ++i) g.set_output(i, dy[i].id(g));
-  return std::make_shared<GraphModel>(
-      spring ? "furuta-pendulum+spring+voltage" : "furuta-pendulum+voltage",
-      FurutaPendulumDynamics::states(), std::vector<Variable>{{"voltage", "V"}, {"w2", "N*m"}},
-      params, std::move(g));
-}
-}  // namespace
-
 OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
                               const std::vector<const DerivativeEstimate*>& estimates,
                               const std::vector<double>& model_error, bool varying,
@@ -120,7 +90,7 @@ OeProblem pendulum_oe_problem(const std::vector<const Recording*>& recordings,
   if (voltage) {
     const RecordingMeta& m = recordings[0]->meta;
     if (!(m.kt > 0.0) || !(m.rm > 0.0)) throw std::invalid_argument("expected kt > 0 and rm > 0");
-    p.owned = pendulum_voltage_model(m.kt, m.km, m.rm, arm_spring);
+    p.owned = furuta_pendulum_voltage_model(m.kt, m.km, m.rm, arm_spring, true);
     p.model = p.owned.get();
   }
   for (std::size_t r = 0; r < recordings.size(); ++r) {

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
 #include "model/ode_model.h"
 
 namespace vnmpc {
@@ -205,5 +207,13 @@ using FurutaPendulumSpringDisturbed = ModelOf<FurutaPendulumSpringDisturbedDynam
 /// The pendulum model a parameter file names: "furuta-pendulum" (SPEC §2, 7 parameters) or
 /// "furuta-pendulum+spring" (8); null for any other name.
 const OdeModel* furuta_pendulum_model(const std::string& name);
+
+/// The pendulum driven through a DC motor: the voltage V is the first input and the arm's torque
+/// is tau = kt (V - km y2) / rm (the back-EMF exact, in the model); with `disturbed`, a second
+/// input w2 (N*m) on the pendulum's joint, as FurutaPendulumDisturbed's. The mechanics are the
+/// pendulum's own (with `spring`, furuta-pendulum+spring's), traced into a graph. Named
+/// "furuta-pendulum[+spring]+voltage".
+std::unique_ptr<OdeModel> furuta_pendulum_voltage_model(double kt, double km, double rm,
+                                                        bool spring, bool disturbed);
 
 }  // namespace vnmpc

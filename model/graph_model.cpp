@@ -26,14 +26,16 @@ GraphModel::GraphModel(std::string name, std::vector<Variable> states, std::vect
 }
 
 void GraphModel::rhs(const double* y, const double* u, const double* p, double* dy) const {
-  std::vector<double> v;
+  // One buffer per thread: the baseline optimiser and the point integrators call this in their
+  // inner loops, where an allocation per call cost more than the evaluation.
+  thread_local std::vector<double> v;
   graph_.evaluate(y, u, p, v);
   const auto& out = graph_.outputs();
   for (std::size_t i = 0; i < out.size(); ++i) dy[i] = v[out[i]];
 }
 
 void GraphModel::rhs(const Interval* y, const Interval* u, const Interval* p, Interval* dy) const {
-  std::vector<Interval> v;
+  thread_local std::vector<Interval> v;
   graph_.evaluate(y, u, p, v);
   const auto& out = graph_.outputs();
   for (std::size_t i = 0; i < out.size(); ++i) dy[i] = v[out[i]];

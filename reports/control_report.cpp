@@ -168,7 +168,7 @@ std::vector<std::pair<std::string, std::vector<unsigned char>>> control_figures(
   f.title = (caption.empty() ? "" : caption + ": ") +
             "proved input intervals [u1] and applied input (Fig. 4c/5c)";
   f.x_label = "t (s)";
-  f.y_label = "tau (N*m)";
+  f.y_label = r.model->inputs()[0].name + " (" + r.model->inputs()[0].unit + ")";
   Boxes proved{"proved [u1]", {}, blue, true};
   Series applied{"applied", {}, {}, black, 2};
   Boxes marks{"applied without proof", {}, red, true};

@@ -35,6 +35,7 @@ struct ControlOptions {
   double input_limit = 0.0;    // N*m; 0: the paper's 8.05
   double voltage_limit = 0.0;  // V; 0: none
   std::string motor = "0.042,0.042,8.4";
+  std::string actuator = "torque";
   int threads = 1;
   std::string weights;
   std::string input_weight = "1";
@@ -65,8 +66,25 @@ auto parse_enum(F parse, const std::string& text, const std::string& flag) {
 int run_control(const ControlOptions& o) {
   // The parameter file's model: the pendulum's (SPEC §2) or with the arm's spring.
   const ParameterSet params = load_pendulum_parameter_set(o.params);
-  const OdeModel& model = *furuta_pendulum_model(params.model);
+  const OdeModel& mech = *furuta_pendulum_model(params.model);
   const bool spring = params.model == FurutaPendulumSpringDynamics::kName;
+  // The actuator: the torque (the SPEC's input) or the voltage through the DC motor, whose
+  // back-EMF is then in the model.
+  if (o.actuator != "torque" && o.actuator != "voltage")
+    throw UsageError("--actuator: expected torque or voltage, got '" + o.actuator + "'");
+  const bool volts_in = o.actuator == "voltage";
+  std::vector<double> motor;
+  if (volts_in || o.voltage_limit > 0.0) {
+    motor = parse_numbers(o.motor, "--motor", 3, 3);
+    if (!(motor[0] > 0.0 && motor[1] >= 0.0 && motor[2] > 0.0))
+      throw UsageError("--motor: expected kt > 0, km >= 0 and rm > 0, got '" + o.motor + "'");
+  }
+  if (volts_in && o.input_limit > 0.0)
+    throw UsageError("--input-limit is a torque: with --actuator voltage give --voltage-limit");
+  std::unique_ptr<OdeModel> voltage_model;
+  if (volts_in)
+    voltage_model = furuta_pendulum_voltage_model(motor[0], motor[1], motor[2], spring, false);
+  const OdeModel& model = volts_in ? *voltage_model : mech;
   const std::vector<Interval> y0_box = parse_box(o.y0, model.n_states(), "--y0");
   if (!(o.t_end > 0.0) || o.t_end > 3600.0)
     throw UsageError("--t-end: expected a time in (0, 3600] s");
@@ -80,7 +98,7 @@ int run_control(const ControlOptions& o) {
   std::mt19937_64 rng(o.plant_seed >= 0 ? static_cast<std::uint64_t>(o.plant_seed) : 1u);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   if (!o.plant_params.empty()) {
-    const ParameterSet pp = load_parameter_set(o.plant_params, model);
+    const ParameterSet pp = load_parameter_set(o.plant_params, mech);
     for (const auto& x : pp.values) plant_p.push_back(x.mid());
   } else {
     for (const auto& x : params.values)
@@ -92,24 +110,28 @@ int run_control(const ControlOptions& o) {
                      ? std::clamp(x.lo() + unit(rng) * (x.hi() - x.lo()), x.lo(), x.hi())
                      : x.mid());
 
-  // The input's limits: the paper's 8.05 N*m, a torque, or a voltage through the DC motor.
+  // The input's limits: the paper's 8.05 N*m, a torque, or a voltage: commanded as such
+  // (--actuator voltage), or as the torque it gives at every admissible arm speed.
   if (o.input_limit > 0.0 && o.voltage_limit > 0.0)
     throw UsageError("give at most one of --input-limit and --voltage-limit");
   std::vector<Interval> input_limits = FurutaPendulumDynamics::input_limits();
   std::string limit_text = "the paper's |tau| <= 8.05 N*m";
+  const double volts = volts_in && !(o.voltage_limit > 0.0) ? 10.0 : o.voltage_limit;
   if (o.input_limit > 0.0) {
     input_limits = {Interval(-o.input_limit, o.input_limit)};
     limit_text = "|tau| <= " + reports::fmt(o.input_limit, 4) + " N*m";
+  } else if (volts_in) {
+    input_limits = {Interval(-volts, volts)};
+    limit_text = "the voltage, |V| <= " + reports::fmt(volts, 4) + " V, through the motor (kt " +
+                 reports::fmt(motor[0], 4) + ", km " + reports::fmt(motor[1], 4) + ", rm " +
+                 reports::fmt(motor[2], 4) + ")";
   } else if (o.voltage_limit > 0.0) {
-    const std::vector<double> motor = parse_numbers(o.motor, "--motor", 3, 3);
-    if (!(motor[0] > 0.0 && motor[1] >= 0.0 && motor[2] > 0.0))
-      throw UsageError("--motor: expected kt > 0, km >= 0 and rm > 0, got '" + o.motor + "'");
     input_limits =
         FurutaPendulumDynamics::motor_input_limits(o.voltage_limit, motor[0], motor[1], motor[2]);
     if (input_limits[0].is_empty())
       throw UsageError("--voltage-limit " + reports::fmt(o.voltage_limit, 4) +
                        ": the motor's back-EMF at the arm's speed limit (52.4 rad/s) takes all of "
-                       "it; give more volts or a smaller km in --motor");
+                       "it; give more volts or a smaller km in --motor (or --actuator voltage)");
     limit_text = "|tau| <= " + reports::fmt(input_limits[0].hi(), 4) + " N*m (" +
                  reports::fmt(o.voltage_limit, 4) +
                  " V through the motor at every arm speed within 52.4 rad/s)";
@@ -176,12 +198,14 @@ int run_control(const ControlOptions& o) {
     // The rigid body plus smoothed Coulomb friction on both joints (filters/synthetic_plant.h's
     // values): a plant outside the model, which the observer should refute.
     plant.model = nullptr;
-    plant.dynamics = [plant_p, spring](const double* y, const double* u, double* dy) {
+    plant.dynamics = [plant_p, spring, volts_in, motor](const double* y, const double* u,
+                                                        double* dy) {
       double m[3], r[2];
+      const double tau[1] = {volts_in ? motor[0] * (u[0] - motor[1] * y[1]) / motor[2] : u[0]};
       if (spring)
-        FurutaPendulumSpringDynamics::mechanics(y, u, plant_p.data(), m, r);
+        FurutaPendulumSpringDynamics::mechanics(y, tau, plant_p.data(), m, r);
       else
-        FurutaPendulumDynamics::mechanics(y, u, plant_p.data(), m, r);
+        FurutaPendulumDynamics::mechanics(y, tau, plant_p.data(), m, r);
       r[0] -= 0.004 * std::tanh(y[1] / 0.01);
       r[1] -= 0.0001 * std::tanh(y[3] / 0.01);
       const double det = m[0] * m[2] - m[1] * m[1];
@@ -283,8 +307,13 @@ Subcommand add_control(CLI::App& root) {
                   "gives at every arm speed within the 52.4 rad/s limit (the QUBE at 10 V: "
                   "0.039 N*m)")
       ->check(positive_value());
+  app->add_option("--actuator", o->actuator,
+                  "The input: torque (N*m, the SPEC's) or voltage (V, through the DC motor of "
+                  "--motor, its back-EMF in the model; limit --voltage-limit, default 10 V)")
+      ->capture_default_str();
   app->add_option("--motor", o->motor,
-                  "The motor's kt (N*m/A), km (V*s/rad) and rm (ohm) for --voltage-limit")
+                  "The motor's kt (N*m/A), km (V*s/rad) and rm (ohm) for --voltage-limit and "
+                  "--actuator voltage")
       ->capture_default_str();
   app->add_option("--threads", o->threads, "Threads for the two halves of a bisection (1 or 2)")
       ->capture_default_str()

@@ -39,3 +39,13 @@ for bad in "--voltage-limit 2" "--input-limit 1e308" "--input-limit 0.5 --voltag
   expect_one_line "control $bad refused"
   [ ! -e "$tmp/ctl_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control $bad wrote output"; }
 done
+# The voltage as the input (--actuator voltage): the DC motor in the model, +-10 V by default.
+expect 0 "control --actuator voltage" -- "$vnmpc" -q control --y0 0,0,0,0 --t-end 0.032 --no-png --actuator voltage --out "$tmp/ctl_v"
+head -1 "$tmp/ctl_v/closed_loop.csv" | grep -q "^t,y1,y2,y3,y4,voltage,proved," && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control --actuator voltage closed_loop.csv header: $(head -1 "$tmp/ctl_v/closed_loop.csv")"; }
+python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['input_limits'] == [[-10.0, 10.0]] and s['tolerance'] == 20 / 64, s" "$tmp/ctl_v/summary.json" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control --actuator voltage limits"; }
+for bad in "--actuator current" "--actuator voltage --input-limit 0.01" "--actuator voltage --motor 0,0.042,8.4"; do
+  # shellcheck disable=SC2086
+  expect 2 "control $bad refused" -- "$vnmpc" control --y0 0,0,0,0 --t-end 0.032 $bad --out "$tmp/ctl_bad"
+  expect_one_line "control $bad refused"
+  [ ! -e "$tmp/ctl_bad" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control $bad wrote output"; }
+done

@@ -175,7 +175,9 @@ def main():
                       ['--input-limit', v()], ['--voltage-limit', v()], ['--tol', v()],
                       ['--voltage-limit', '10', '--motor', rng.choice([v(), v() + ',' + v(),
                                                                        '0.042,' + v() + ',8.4'])],
-                      ['--input-limit', v(), '--voltage-limit', v()]]),
+                      ['--input-limit', v(), '--voltage-limit', v()],
+                      ['--actuator', rng.choice(['voltage', 'torque', v()])],
+                      ['--actuator', 'voltage', '--voltage-limit', v()]]),
                 ['filter', '@r.csv', '--out', '@o.csv'] + rng.choice(
                     [['--order', v()], ['--cutoff', v()], ['--numtaps', v()], ['--pass', v()],
                      ['--encoder-cpr', v()], ['--kt', v()], ['--km', v()]]),

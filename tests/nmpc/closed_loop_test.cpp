@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <memory>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -153,6 +154,68 @@ TEST(ClosedLoop, AQubeSizedPendulumUnderItsMotorsTenVoltsSwingsUpWithEveryStepPr
   std::cout << "[figure] QUBE point at 10 V: reached " << s.reached_reference_at << " s, "
             << s.proved_steps << " of " << s.steps << " proved, largest |u| " << largest
             << " N m, median step " << s.median_step_seconds * 1e3 << " ms\n";
+}
+
+// The voltage-driven model: the torque model's right-hand side at tau = kt (V - km y2) / rm (the
+// back-EMF in the model), in doubles and enclosed in intervals; and the controller commanding
+// the voltage of the QUBE point above within +-10 V, every step proved (no time budget: the
+// graph model's steps cost about twice the torque model's).
+TEST(ClosedLoop, TheVoltageDrivenQubePointSwingsUpWithEveryStepProved) {
+  const double kt = 0.042, km = 0.042, rm = 8.4;
+  const FurutaPendulumSpring spring;
+  const std::unique_ptr<OdeModel> volts = furuta_pendulum_voltage_model(kt, km, rm, true, false);
+  ASSERT_EQ(volts->n_inputs(), 1);
+  EXPECT_EQ(volts->inputs()[0].unit, "V");
+  EXPECT_EQ(volts->n_params(), spring.n_params());
+  const std::vector<double> p{8.18e-5, 2.77e-4, 1.28e-4, 1.23e-4,
+                              1.49e-2, 1.55e-4, 1.03e-5, 1.71e-3};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> d(-3.0, 3.0);
+  for (int i = 0; i < 50; ++i) {
+    const double y[4] = {d(rng), 10 * d(rng), d(rng), 10 * d(rng)}, v[1] = {3 * d(rng)};
+    const double tau[1] = {kt * (v[0] - km * y[1]) / rm};
+    double want[4], got[4];
+    spring.rhs(y, tau, p.data(), want);
+    volts->rhs(y, v, p.data(), got);
+    Interval yi[4], vi[1] = {Interval(v[0])}, pi[8], gi[4];
+    for (int j = 0; j < 4; ++j) yi[j] = Interval(y[j]);
+    for (int j = 0; j < 8; ++j) pi[j] = Interval(p[static_cast<std::size_t>(j)]);
+    volts->rhs(yi, vi, pi, gi);
+    for (int j = 0; j < 4; ++j) {
+      EXPECT_NEAR(got[j], want[j], 1e-9 * (1.0 + std::fabs(want[j]))) << i << " " << j;
+      EXPECT_TRUE(gi[j].contains(got[j])) << i << " " << j;
+    }
+  }
+
+  std::vector<Interval> point;
+  for (double v : p) point.push_back(Interval(v));
+  const std::vector<Interval> limits{Interval(-10.0, 10.0)};
+  NmpcProblem problem = make_nmpc_problem(*volts, point, FurutaPendulumDynamics::state_limits(),
+                                          limits, FurutaPendulumDynamics::upright_reference());
+  problem.tolerance = 20.0 / 64.0;
+  problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
+  problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
+  NmpcOptions o;
+  ValidatedNmpc controller(problem, o);
+  GuaranteedObserver observer(*volts, point, {0, 2}, o.integrator);
+  ClosedLoopOptions c;
+  c.t_end = 1.0;
+  c.y0_box = hanging();
+  c.y0 = {0, 0, 0, 0};
+  const double step = 2 * M_PI / 8192;
+  c.encoders.measured = {0, 2};
+  c.encoders.step = {step, step};
+  const ClosedLoopResult r = run_closed_loop(controller, observer, model_plant(*volts, p), c);
+  const ClosedLoopSummary& s = r.summary;
+  EXPECT_GE(s.reached_reference_at, 0.0);
+  EXPECT_LE(s.reached_reference_at, 0.6);
+  EXPECT_TRUE(s.constraints_held);
+  EXPECT_EQ(s.proved_steps, s.steps);
+  EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0);
+  EXPECT_FALSE(s.model_refuted);
+  std::cout << "[figure] QUBE point, voltage-driven, 10 V: reached " << s.reached_reference_at
+            << " s, " << s.proved_steps << " of " << s.steps << " proved, median step "
+            << s.median_step_seconds * 1e3 << " ms\n";
 }
 
 TEST(ClosedLoop, IdentifiedSizeBoxesSwingUpPlantsDrawnInside) {
