@@ -146,10 +146,10 @@ int run_control(const ControlOptions& o) {
   problem.period = o.tc;
   // The bisection tolerance: given, or the paper's 0.25 N*m scaled with the input's range (its
   // width / 64, which is 0.25 for the paper's range).
-  problem.tolerance =
-      o.tol_given
-          ? o.tol
-          : (o.input_limit > 0.0 || o.voltage_limit > 0.0 ? input_limits[0].width() / 64.0 : o.tol);
+  problem.tolerance = o.tol_given ? o.tol
+                                  : (o.input_limit > 0.0 || o.voltage_limit > 0.0 || volts_in
+                                         ? input_limits[0].width() / 64.0
+                                         : o.tol);
   if (o.weights == "paper") {
     problem.state_weights.assign(4, 1000.0);
   } else {

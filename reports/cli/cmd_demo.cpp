@@ -465,20 +465,25 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
                           const Progress& progress, std::vector<std::string>& summary_rows) {
   StageResult r{"validated NMPC (Figs. 4-5)", true, {}};
   // The LSMI point of the identified model. On the QUBE (identified with the arm's spring) the
-  // input is limited to what its motor gives at 10 V at every admissible arm speed (0.039 N m):
+  // controller commands the voltage, its DC motor in the model (back-EMF included), within 10 V:
   // under the paper's 8.05 N m the spring model's point got 3 of 63 steps proved, its swing a
   // kick of 0.3 N m on an arm of 2.8e-4 kg m^2 (docs/nmpc.md).
   const LsmiResult& lsmi = id.lsmi;
-  const OdeModel& model =
-      *furuta_pendulum_model(d.qube && lsmi.p.size() == 8 ? FurutaPendulumSpringDynamics::kName
-                                                          : FurutaPendulumDynamics::kName);
+  const bool spring = lsmi.p.size() == 8;
+  std::unique_ptr<OdeModel> voltage_model;
   std::vector<Interval> input_limits = FurutaPendulumDynamics::input_limits();
   double volts = 0.0;
   if (d.qube && !d.train.empty()) {
     const RecordingMeta& meta = d.train.front().meta;
     volts = kQubeVoltageLimit;
-    input_limits = FurutaPendulumDynamics::motor_input_limits(volts, meta.kt, meta.km, meta.rm);
+    voltage_model = furuta_pendulum_voltage_model(meta.kt, meta.km, meta.rm, spring, false);
+    input_limits = {Interval(-volts, volts)};
   }
+  const OdeModel& model =
+      voltage_model != nullptr
+          ? *voltage_model
+          : *furuta_pendulum_model(spring ? FurutaPendulumSpringDynamics::kName
+                                          : FurutaPendulumDynamics::kName);
   std::vector<Interval> point;
   std::vector<double> plant;
   for (double v : lsmi.p) {
@@ -488,7 +493,7 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
   NmpcProblem problem =
       make_nmpc_problem(model, point, FurutaPendulumDynamics::state_limits(), input_limits,
                         FurutaPendulumDynamics::upright_reference());
-  if (volts > 0.0) problem.tolerance = input_limits[0].width() / 64.0;  // 0.25 of the paper's
+  if (volts > 0.0) problem.tolerance = input_limits[0].width() / 64.0;  // as 0.25 N m of 16.1
   problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
   problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
   const Interval deg = pi() / Interval(180.0);
@@ -517,9 +522,9 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
         "cost, "
         "Np = 10, Tc = 16 ms, tol = "
      << reports::fmt(problem.tolerance, 3) << " N m, "
-     << (volts > 0.0 ? "the paper's state limits and the torque the QUBE's motor gives at " +
-                           reports::fmt(volts, 3) + " V at every arm speed within them (|tau| <= " +
-                           reports::fmt(input_limits[0].hi(), 3) + " N m, not the paper's 8.05)"
+     << (volts > 0.0 ? "the paper's state limits and the voltage as the input, |V| <= " +
+                           reports::fmt(volts, 3) +
+                           " V, through the QUBE's motor in the model (tau = kt (V - km y2) / Rm)"
                      : std::string("the paper's limits"))
      << ", " << reports::fmt(t_end, 3)
      << " s. Every step is searched within a "
@@ -702,7 +707,7 @@ int run_demo(const DemoOptions& options) {
           "so it is identified as furuta-pendulum+spring, ks the 8th parameter in [0, "
        << reports::fmt(kQubeArmSpringLimit, 3)
        << "] N m/rad: the torque -ks y1 on the arm. Control runs in simulation on that model's "
-          "least-squares point, with the torque its motor gives at "
+          "least-squares point, commanding the motor's voltage within "
        << reports::fmt(kQubeVoltageLimit, 3) << " V.\n";
   for (const auto& s : stages) md << "\n## " << s.name << "\n\n" << s.markdown;
   out.add(dir / "report.md", md.str());
