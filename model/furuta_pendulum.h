@@ -5,10 +5,9 @@
 // p = (mu1, mu2, mu3, mu4 kg·m², mug kg·m²/s², fv1, fv2 N·m·s/rad).
 
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <memory>
 
 #include "model/ode_model.h"
 

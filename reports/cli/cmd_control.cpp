@@ -138,7 +138,7 @@ int run_control(const ControlOptions& o) {
   }
   if (!std::isfinite(input_limits[0].width()))
     throw UsageError(std::string(o.input_limit > 0.0 ? "--input-limit" : "--voltage-limit") +
-                     ": expected a limit whose range (twice the torque) is a finite number");
+                     ": expected a limit whose range (twice the limit) is a finite number");
   NmpcProblem problem =
       make_nmpc_problem(model, params.values, FurutaPendulumDynamics::state_limits(), input_limits,
                         FurutaPendulumDynamics::upright_reference());
@@ -296,16 +296,16 @@ Subcommand add_control(CLI::App& root) {
            o->tol = v;
            o->tol_given = true;
          },
-         "Bisection tolerance on the input (N*m; default 0.25, or with --input-limit or "
-         "--voltage-limit the input's range / 64)")
+         "Bisection tolerance on the input (N*m, or V with --actuator voltage; default 0.25, "
+         "or with --input-limit, --voltage-limit or --actuator voltage the input's range / 64)")
       ->check(positive_value());
   app->add_option("--input-limit", o->input_limit,
                   "Torque limit |tau| <= this (N*m); default the paper's 8.05")
       ->check(positive_value());
   app->add_option("--voltage-limit", o->voltage_limit,
-                  "Voltage limit |V| <= this (V) through the DC motor (--motor): the torque it "
-                  "gives at every arm speed within the 52.4 rad/s limit (the QUBE at 10 V: "
-                  "0.039 N*m)")
+                  "Voltage limit |V| <= this (V) of the DC motor (--motor): with --actuator "
+                  "voltage the input's limit (default 10), else the torque limit it gives at "
+                  "every arm speed within the 52.4 rad/s limit (the QUBE at 10 V: 0.039 N*m)")
       ->check(positive_value());
   app->add_option("--actuator", o->actuator,
                   "The input: torque (N*m, the SPEC's) or voltage (V, through the DC motor of "

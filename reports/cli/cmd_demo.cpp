@@ -479,11 +479,10 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
     voltage_model = furuta_pendulum_voltage_model(meta.kt, meta.km, meta.rm, spring, false);
     input_limits = {Interval(-volts, volts)};
   }
-  const OdeModel& model =
-      voltage_model != nullptr
-          ? *voltage_model
-          : *furuta_pendulum_model(spring ? FurutaPendulumSpringDynamics::kName
-                                          : FurutaPendulumDynamics::kName);
+  const OdeModel& model = voltage_model != nullptr
+                              ? *voltage_model
+                              : *furuta_pendulum_model(spring ? FurutaPendulumSpringDynamics::kName
+                                                              : FurutaPendulumDynamics::kName);
   std::vector<Interval> point;
   std::vector<double> plant;
   for (double v : lsmi.p) {
@@ -515,13 +514,13 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
   std::ostringstream md;
   const double t_end = volts > 0.0 ? 3.0 : 1.0;
   md << "The controller's model is the LSMI point of the identification above"
-     << (lsmi.p.size() == 8 ? " (with the arm's spring)" : "")
+     << (spring ? " (with the arm's spring)" : "")
      << " (the identified box "
         "is too wide for a proof within 0.16 s: see docs/nmpc.md), the plant that same model read "
         "through 8192-count encoders; Q = diag(0.1, 0.01, 1000, 0.1), R = 1, the LQR terminal "
         "cost, "
         "Np = 10, Tc = 16 ms, tol = "
-     << reports::fmt(problem.tolerance, 3) << " N m, "
+     << reports::fmt(problem.tolerance, 3) << (volts > 0.0 ? " V, " : " N m, ")
      << (volts > 0.0 ? "the paper's state limits and the voltage as the input, |V| <= " +
                            reports::fmt(volts, 3) +
                            " V, through the QUBE's motor in the model (tau = kt (V - km y2) / Rm)"
