@@ -513,11 +513,17 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
   std::vector<std::vector<std::string>> rows;
   std::ostringstream md;
   const double t_end = volts > 0.0 ? 3.0 : 1.0;
+  // The plant's encoders: the QUBE's own (2048 counts), else the SPEC's 8192.
+  const double cpr_y1 = d.qube && !d.train.empty() ? d.train.front().meta.encoder_cpr_y1 : 8192.0;
+  const double cpr_y3 = d.qube && !d.train.empty() ? d.train.front().meta.encoder_cpr_y3 : 8192.0;
   md << "The controller's model is the LSMI point of the identification above"
      << (spring ? " (with the arm's spring)" : "")
      << " (the identified box "
         "is too wide for a proof within 0.16 s: see docs/nmpc.md), the plant that same model read "
-        "through 8192-count encoders; Q = diag(0.1, 0.01, 1000, 0.1), R = 1, the LQR terminal "
+        "through encoders of "
+     << reports::fmt(cpr_y1, 6)
+     << (cpr_y1 == cpr_y3 ? std::string() : " and " + reports::fmt(cpr_y3, 6))
+     << " counts per revolution; Q = diag(0.1, 0.01, 1000, 0.1), R = 1, the LQR terminal "
         "cost, "
         "Np = 10, Tc = 16 ms, tol = "
      << reports::fmt(problem.tolerance, 3) << (volts > 0.0 ? " V, " : " N m, ")
@@ -537,9 +543,8 @@ StageResult control_stage(const DemoData& d, const reports::IdentificationResult
     c.t_end = t_end;
     c.y0_box = sc.y0;
     for (const auto& x : sc.y0) c.y0.push_back(x.mid());
-    const double step = 2 * M_PI / 8192;
     c.encoders.measured = {0, 2};
-    c.encoders.step = {step, step};
+    c.encoders.step = {2 * M_PI / cpr_y1, 2 * M_PI / cpr_y3};
     const ClosedLoopResult res =
         run_closed_loop(controller, observer, model_plant(model, plant), c);
     reports::ControlRecord rec{&model, &problem, &res, plant};
