@@ -158,8 +158,8 @@ TEST(ClosedLoop, AQubeSizedPendulumUnderItsMotorsTenVoltsSwingsUpWithEveryStepPr
 
 // The voltage-driven model: the torque model's right-hand side at tau = kt (V - km y2) / rm (the
 // back-EMF in the model), in doubles and enclosed in intervals; and the controller commanding
-// the voltage of the QUBE point above within +-10 V, every step proved (no time budget: the
-// graph model's steps cost about twice the torque model's).
+// the voltage of the QUBE point above within +-10 V, every step proved (the search budgeted in
+// simulations, not seconds, so that the count does not depend on the machine).
 TEST(ClosedLoop, TheVoltageDrivenQubePointSwingsUpWithEveryStepProved) {
   const double kt = 0.042, km = 0.042, rm = 8.4;
   const FurutaPendulumSpring spring;
