@@ -14,7 +14,6 @@
 #include "identify/internal/oe_rows.h"
 #include "identify/polytope_hull.h"
 #include "model/furuta_pendulum.h"
-#include "model/graph_model.h"
 
 namespace vnmpc {
 

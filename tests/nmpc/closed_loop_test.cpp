@@ -40,18 +40,23 @@ struct Run {
   ClosedLoopResult result;
 };
 
-ClosedLoopResult run(const std::vector<Interval>& params, const std::vector<double>& plant,
-                     const std::vector<Interval>& y0_box, const std::vector<double>& y0,
-                     double t_end, int threads = 1) {
-  NmpcProblem problem = make_nmpc_problem(model(), params, FurutaPendulumDynamics::state_limits(),
-                                          FurutaPendulumDynamics::input_limits(),
-                                          FurutaPendulumDynamics::upright_reference());
+/// The closed loop of `m` with the model box `params` (swing-up weights, the LQR terminal cost)
+/// under `input_limits` and the bisection tolerance `tolerance` (0: the problem's default), the
+/// plant `m` at `plant` read through 8192-count encoders.
+ClosedLoopResult run_model(const OdeModel& m, const std::vector<Interval>& params,
+                           const std::vector<Interval>& input_limits, double tolerance,
+                           const std::vector<double>& plant, const std::vector<Interval>& y0_box,
+                           const std::vector<double>& y0, double t_end, int threads = 1) {
+  NmpcProblem problem =
+      make_nmpc_problem(m, params, FurutaPendulumDynamics::state_limits(), input_limits,
+                        FurutaPendulumDynamics::upright_reference());
+  if (tolerance > 0.0) problem.tolerance = tolerance;
   problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
   problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
   NmpcOptions o;
   o.threads = threads;
   ValidatedNmpc controller(problem, o);
-  GuaranteedObserver observer(model(), params, {0, 2}, o.integrator);
+  GuaranteedObserver observer(m, params, {0, 2}, o.integrator);
   ClosedLoopOptions c;
   c.t_end = t_end;
   c.y0_box = y0_box;
@@ -59,7 +64,15 @@ ClosedLoopResult run(const std::vector<Interval>& params, const std::vector<doub
   const double step = 2 * M_PI / 8192;
   c.encoders.measured = {0, 2};
   c.encoders.step = {step, step};
-  return run_closed_loop(controller, observer, model_plant(model(), plant), c);
+  return run_closed_loop(controller, observer, model_plant(m, plant), c);
+}
+
+/// The SPEC model under the paper's limits.
+ClosedLoopResult run(const std::vector<Interval>& params, const std::vector<double>& plant,
+                     const std::vector<Interval>& y0_box, const std::vector<double>& y0,
+                     double t_end, int threads = 1) {
+  return run_model(model(), params, FurutaPendulumDynamics::input_limits(), 0.0, plant, y0_box, y0,
+                   t_end, threads);
 }
 
 std::vector<double> mids(const std::vector<Interval>& box) {
@@ -125,22 +138,8 @@ TEST(ClosedLoop, AQubeSizedPendulumUnderItsMotorsTenVoltsSwingsUpWithEveryStepPr
                               1.49e-2, 1.55e-4, 1.03e-5, 1.71e-3};
   std::vector<Interval> point;
   for (double v : p) point.push_back(Interval(v));
-  NmpcProblem problem = make_nmpc_problem(spring, point, FurutaPendulumDynamics::state_limits(),
-                                          limits, FurutaPendulumDynamics::upright_reference());
-  problem.tolerance = limits[0].width() / 64.0;
-  problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
-  problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
-  NmpcOptions o;
-  ValidatedNmpc controller(problem, o);
-  GuaranteedObserver observer(spring, point, {0, 2}, o.integrator);
-  ClosedLoopOptions c;
-  c.t_end = 2.0;
-  c.y0_box = hanging();
-  c.y0 = {0, 0, 0, 0};
-  const double step = 2 * M_PI / 8192;
-  c.encoders.measured = {0, 2};
-  c.encoders.step = {step, step};
-  const ClosedLoopResult r = run_closed_loop(controller, observer, model_plant(spring, p), c);
+  const ClosedLoopResult r =
+      run_model(spring, point, limits, limits[0].width() / 64.0, p, hanging(), {0, 0, 0, 0}, 2.0);
   const ClosedLoopSummary& s = r.summary;
   EXPECT_GE(s.reached_reference_at, 1.0) << "not a one-swing kick: the torque is the motor's";
   EXPECT_LE(s.reached_reference_at, 1.8);
@@ -190,22 +189,8 @@ TEST(ClosedLoop, TheVoltageDrivenQubePointSwingsUpWithEveryStepProved) {
   std::vector<Interval> point;
   for (double v : p) point.push_back(Interval(v));
   const std::vector<Interval> limits{Interval(-10.0, 10.0)};
-  NmpcProblem problem = make_nmpc_problem(*volts, point, FurutaPendulumDynamics::state_limits(),
-                                          limits, FurutaPendulumDynamics::upright_reference());
-  problem.tolerance = 20.0 / 64.0;
-  problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
-  problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
-  NmpcOptions o;
-  ValidatedNmpc controller(problem, o);
-  GuaranteedObserver observer(*volts, point, {0, 2}, o.integrator);
-  ClosedLoopOptions c;
-  c.t_end = 1.0;
-  c.y0_box = hanging();
-  c.y0 = {0, 0, 0, 0};
-  const double step = 2 * M_PI / 8192;
-  c.encoders.measured = {0, 2};
-  c.encoders.step = {step, step};
-  const ClosedLoopResult r = run_closed_loop(controller, observer, model_plant(*volts, p), c);
+  const ClosedLoopResult r =
+      run_model(*volts, point, limits, 20.0 / 64.0, p, hanging(), {0, 0, 0, 0}, 1.0);
   const ClosedLoopSummary& s = r.summary;
   EXPECT_GE(s.reached_reference_at, 0.0);
   EXPECT_LE(s.reached_reference_at, 0.6);
