@@ -192,7 +192,7 @@ GuaranteeCheck check_guarantees(const std::vector<ClosedLoopStep>& steps, double
       }
       // (The plan ends at t + Tc in its own arithmetic, which may fall an ulp before the
       // period's end time.)
-      if (rec.proved && !rec.planned.steps.empty() && t <= rec.planned.steps.back().t_hi) {
+      if (rec.covered && !rec.planned.steps.empty() && t <= rec.planned.steps.back().t_hi) {
         ++g.checks;
         const std::vector<Interval> at = rec.planned.at(t);
         if (at.empty() || !inside(at, y, e)) ++g.plan_escapes;
@@ -281,6 +281,8 @@ ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& 
     NmpcStepSummary s = controller.step(obs.box, t0, &estimate, obs.seconds);
     rec.status = s.status;
     rec.proved = s.proved && box_proved;
+    rec.covered = s.covered && box_proved;
+    rec.covered_until = rec.covered ? s.covered_until : t0;
     rec.applied = s.applied;
     rec.inputs = s.inputs;
     rec.cost = s.cost;
@@ -339,6 +341,10 @@ ClosedLoopResult run_closed_loop(ValidatedNmpc& controller, GuaranteedObserver& 
       ++sum.proved_steps;
     else
       ++sum.fallback_steps;
+    if (!rec.covered)
+      ++sum.uncovered_steps;
+    else if (!rec.proved)
+      ++sum.tail_steps;
     step_seconds.push_back(rec.nmpc_seconds + rec.observer_seconds);
     if (progress) progress(rec);
     result.steps.push_back(std::move(rec));

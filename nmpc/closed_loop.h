@@ -90,10 +90,16 @@ struct ClosedLoopStep {
   /// The NMPC proved its sequence, and the box it started from is proved (observer ok, model
   /// not refuted at this step or earlier).
   bool proved = false;
+  /// The period is covered by a proof (NmpcStepSummary::covered): this step's, or an earlier
+  /// one's whose tail the fallback sent; and this step's box is proved (so was the proof's). The
+  /// plant then stays inside the state limits to `covered_until`.
+  bool covered = false;
+  double covered_until = 0.0;
   std::vector<double> applied;                ///< on [t, t + Tc)
   std::vector<std::vector<Interval>> inputs;  ///< the proved sequence (empty if none)
   Interval cost = Interval::empty();
-  Tube planned;    ///< the NMPC's proved tube (first period, or the horizon: keep_horizon_tubes)
+  /// The covering proof's tube from t (first period, or to its horizon's end: keep_horizon_tubes)
+  Tube planned;
   Tube predicted;  ///< the observer's prediction over [t, t + Tc] for the applied input
   int simulations = 0, backtracks = 0;
   /// The period's work: the observer's update that gave `box` (0 at the first step), then the
@@ -116,11 +122,14 @@ struct ClosedLoopSummary {
   double reached_reference_at = -1.0;
   bool constraints_held = true;  ///< the plant's state at every check inside the state limits
   int steps = 0, proved_steps = 0, fallback_steps = 0, refuted_steps = 0;
+  /// Unproved steps an earlier proof still covered (its tail sent), and steps no proof covered.
+  int tail_steps = 0, uncovered_steps = 0;
   bool model_refuted = false;
   double median_step_seconds = 0.0, max_step_seconds = 0.0;  ///< NMPC + observer per step
   int periods_overrun = 0;  ///< steps whose NMPC + observer time exceeded the control period
   /// Guarantee checks and escapes: trajectory vs the prediction for the applied input, vs the
-  /// proved plan's first period, and the state vs the observer's box (only proved steps count).
+  /// covering proof's tube over the period, and the state vs the observer's box (only steps whose
+  /// box is proved count).
   long checks = 0, prediction_escapes = 0, plan_escapes = 0, box_escapes = 0;
 };
 
@@ -136,8 +145,8 @@ struct GuaranteeCheck {
 
 /// Checks the recorded steps against the plant's recorded states: every proved box contains
 /// the state at its time; every sample of a period whose start box is proved lies in the
-/// prediction for the applied input (if validated) and, for a proved step, in the plan's first
-/// period; each sample's recorded allowance (or `slack` where none is recorded) covers the
+/// prediction for the applied input (if validated) and, for a covered step, in the covering
+/// proof's tube; each sample's recorded allowance (or `slack` where none is recorded) covers the
 /// plant's own integration error. run_closed_loop() fills the
 /// summary's counts with it.
 GuaranteeCheck check_guarantees(const std::vector<ClosedLoopStep>& steps, double slack);

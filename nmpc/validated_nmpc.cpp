@@ -29,7 +29,7 @@ constexpr Names<BranchOrder> kBranchOrderNames[] = {{"stage-cost", BranchOrder::
 constexpr Names<Guide> kGuideNames[] = {
     {"none", Guide::kNone}, {"previous", Guide::kPreviousSequence}, {"baseline", Guide::kBaseline}};
 constexpr Names<Fallback> kFallbackNames[] = {{"baseline", Fallback::kBaseline},
-                                              {"previous", Fallback::kPreviousSequence}};
+                                              {"tail", Fallback::kProvedTail}};
 constexpr Names<RefineStart> kRefineStartNames[] = {{"algorithm1", RefineStart::kAlgorithm1},
                                                     {"full-range", RefineStart::kFullRange}};
 constexpr Names<NmpcStatus> kStatusNames[] = {{"proved", NmpcStatus::kProved},
@@ -164,7 +164,17 @@ struct ValidatedNmpc::Impl {
   BaselineNmpc baseline;
   PointCost point;
   std::vector<double> p_mid;
-  Sequence previous;    // the last sequence (proved, or the fallback's widened), for the guide
+  Sequence previous;  // the last sequence (proved, or the fallback's widened), for the guide
+  /// The last proof, for the tail fallback: its sequence and tube from its step's time t, and
+  /// the index of the interval due at the next step. It is dropped as soon as a step sends an
+  /// input outside it (or comes at another time), so that every input sent since lies in it.
+  struct Proof {
+    Sequence seq;
+    Tube tube;
+    double t = 0.0;
+    int next = 1;
+  };
+  std::optional<Proof> proof;
   Recent single, pair;  // one simulation, a bisection's two: the time budget's predictions
   tbb::task_arena arena;
 
@@ -322,6 +332,7 @@ ValidatedNmpc::~ValidatedNmpc() = default;
 
 void ValidatedNmpc::reset() {
   impl_->previous.clear();
+  impl_->proof.reset();
   impl_->single = {};
   impl_->pair = {};
 }
@@ -343,6 +354,7 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
       throw std::invalid_argument("expected a bounded, non-empty state box");
   }
   NmpcStepSummary out;
+  out.covered_until = out.covered_from = t;
   Worker& w0 = im.workers[0];
   const SetState start = w0.integrator->initial(state_box, problem_.params, t);
 
@@ -572,6 +584,9 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
       out.applied.push_back(v);
     }
     im.previous = seq;
+    out.covered = true;
+    out.covered_until = t + static_cast<double>(np) * tc;
+    im.proof = Impl::Proof{seq, out.tube, t, 1};
   } else {
     out.status = budget ? NmpcStatus::kBudget : NmpcStatus::kNoProof;
     out.message = budget          ? "budget spent before a proof"
@@ -579,12 +594,32 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
                                   : "no input sequence could be proved safe";
     const auto t_fb = Clock::now();
     bool done = false;
-    if (options_.fallback == Fallback::kPreviousSequence && im.previous.size() > 1) {
-      for (const auto& x : im.previous[1]) out.applied.push_back(x.mid());
-      im.previous.erase(im.previous.begin());
-      im.previous.push_back(im.previous.back());
-      done = true;
+    if (options_.fallback == Fallback::kProvedTail && im.proof) {
+      // The last proof covers this period if its horizon lasts and this is the step it expects.
+      Impl::Proof& pf = *im.proof;
+      const double due = pf.t + static_cast<double>(pf.next) * tc;
+      if (pf.next < np && std::fabs(t - due) <= 1e-9 * tc) {
+        const std::vector<Interval>& iv = pf.seq[static_cast<std::size_t>(pf.next)];
+        for (int l = 0; l < m; ++l) {
+          const double v = baseline_plan ? baseline_plan->inputs[0][l] : iv[l].mid();
+          out.applied.push_back(std::clamp(v, iv[l].lo(), iv[l].hi()));
+        }
+        out.covered = true;
+        out.covered_from = pf.t;
+        out.covered_until = pf.t + static_cast<double>(np) * tc;
+        for (const auto& st : pf.tube.steps) {
+          if (st.t_hi > t) out.tube.steps.push_back(st);
+        }
+        std::ostringstream why;
+        why << "; sent the interval of the proof of t = " << pf.t << " s, which covers to "
+            << out.covered_until << " s";
+        out.message += why.str();
+        im.previous.assign(pf.seq.begin() + pf.next, pf.seq.end());
+        ++pf.next;
+        done = true;
+      }
     }
+    if (!out.covered) im.proof.reset();
     if (!done && baseline_plan) {
       // The guide's solve, from the same state and warm start: solving again gives the same plan.
       out.applied = baseline_plan->inputs[0];

@@ -11,7 +11,12 @@
 // applied input is a point of [u_1], so the plant's next Np periods stay inside the limits
 // whatever it does within the model, provided the state box and the model are right (the
 // observer checks both against the encoder readings). When no proof is found within the budget
-// the step says so (kNoProof / kBudget) and applies the fallback's input, which is not proved.
+// the step says so (kNoProof / kBudget) and applies the fallback's input, which this step did not
+// prove. Fallback::kProvedTail sends, while the last proof's horizon lasts, a point of that
+// proof's interval for the period: every input sent since that proof then lies in its intervals,
+// so the plant stays inside the limits to the end of its horizon, as that proof showed
+// (NmpcStepSummary::covered). A step whose search misses its deadline keeps the guarantee that
+// way for up to Np - 1 periods, at the price of an open-loop plan (docs/nmpc.md measures it).
 //
 // Where the paper is ambiguous, the choices (each an option):
 //  - the input sent: "min{lb, ub}" of [u_1] read literally is its lower bound; the default
@@ -62,9 +67,10 @@ Guide parse_guide(const std::string& name);
 
 /// What is sent when no proof is found.
 enum class Fallback {
-  kBaseline,          ///< the baseline NMPC's first input (point model, not validated)
-  kPreviousSequence,  ///< the midpoint of the previous proved sequence's next interval, else
-                      ///< the baseline
+  kProvedTail,  ///< while the last proof's horizon lasts (and every input sent since lay in its
+                ///< intervals), that proof's interval for this period, the baseline's input
+                ///< clipped into it (its midpoint without a baseline plan); after it, the baseline
+  kBaseline,    ///< the baseline NMPC's first input (point model, not validated)
 };
 std::string to_string(Fallback v);
 Fallback parse_fallback(const std::string& name);
@@ -138,8 +144,19 @@ struct NmpcStepSummary {
   std::vector<double> applied;
   /// The interval cost of eq. (16) of the proved sequence (empty when not proved).
   Interval cost = Interval::empty();
-  /// The tube of the proved sequence over the horizon (every step box inside the limits).
+  /// The tube of the proved sequence over the horizon (every step box inside the limits); for a
+  /// step covered by an earlier proof (below), that proof's tube from t on.
   Tube tube;
+  /// The input sent lies in the intervals of a proof whose horizon has not ended: this step's
+  /// (proved), or, with Fallback::kProvedTail, the last proof's, every input sent since lying in
+  /// its intervals too (assuming the caller sent `applied` at every step, one period apart).
+  /// Then the plant stays inside the state limits up to `covered_until`, given that the state
+  /// box of the proof's step held the plant's state and the model holds the plant. Otherwise
+  /// covered_until is t: no proof covers what follows.
+  bool covered = false;
+  double covered_until = 0.0;
+  double covered_from = 0.0;  ///< the time of the covering proof's step (t when proved)
+
   int simulations = 0;  ///< one-period validated simulations
   int backtracks = 0;   ///< stages abandoned for an earlier stage's next candidate
   int refinements = 0;  ///< Algorithm 2 bisections kept

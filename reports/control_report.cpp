@@ -22,7 +22,7 @@ std::string closed_loop_csv(const ControlRecord& r) {
   for (const auto& u : m.inputs()) out << ',' << u.name;
   out << ",proved";
   for (const auto& s : m.states()) out << ',' << s.name << "_lo," << s.name << "_hi";
-  out << ",status,observer,nmpc_ms,observer_ms,simulations\n";
+  out << ",status,observer,nmpc_ms,observer_ms,simulations,covered,covered_until\n";
   for (const auto& s : r.result->steps) {
     out << fmt(s.t, 17);
     for (double v : s.y) out << ',' << fmt(v, 17);
@@ -31,7 +31,7 @@ std::string closed_loop_csv(const ControlRecord& r) {
     for (const auto& b : s.box) out << ',' << lo(b) << ',' << hi(b);
     out << ',' << to_string(s.status) << ',' << to_string(s.observer) << ','
         << fmt(s.nmpc_seconds * 1e3, 4) << ',' << fmt(s.observer_seconds * 1e3, 4) << ','
-        << s.simulations << '\n';
+        << s.simulations << ',' << (s.covered ? 1 : 0) << ',' << fmt(s.covered_until, 17) << '\n';
   }
   return out.str();
 }
@@ -79,6 +79,8 @@ nlohmann::json control_summary_json(const ControlRecord& r) {
   j["steps"] = s.steps;
   j["proved_steps"] = s.proved_steps;
   j["fallback_steps"] = s.fallback_steps;
+  j["tail_steps"] = s.tail_steps;
+  j["uncovered_steps"] = s.uncovered_steps;
   j["refuted_steps"] = s.refuted_steps;
   j["model_refuted"] = s.model_refuted;
   std::vector<double> nmpc, obs;

@@ -21,7 +21,9 @@ struct ControlRecord {
 };
 
 /// One row per control step: t, the plant's true state, the input applied on [t, t + Tc),
-/// proved (0/1), the observer's box at t (bounds outward), then status, observer, timings.
+/// proved (0/1), the observer's box at t (bounds outward), then status, observer, timings, the
+/// simulations, and covered (0/1: a proof, this step's or an earlier one's tail, covers the
+/// period) with the time up to which it keeps the plant inside the limits (covered_until).
 std::string closed_loop_csv(const ControlRecord& r);
 /// step,t,k,<input>_lo,<input>_hi: the proved input intervals of each step (k = 1..Np).
 std::string inputs_csv(const ControlRecord& r);

@@ -248,8 +248,9 @@ int run_control(const ControlOptions& o) {
   out.commit();
   const ClosedLoopSummary& s = result.summary;
   std::ostringstream msg;
-  msg << "control: " << s.proved_steps << "/" << s.steps << " steps proved, " << s.refuted_steps
-      << " refuted; reference "
+  msg << "control: " << s.proved_steps << "/" << s.steps << " steps proved";
+  if (s.tail_steps > 0) msg << " (and " << s.tail_steps << " covered by an earlier proof's tail)";
+  msg << ", " << s.refuted_steps << " refuted; reference "
       << (s.reached_reference_at >= 0
               ? "reached at " + reports::fmt(s.reached_reference_at, 4) + " s"
               : std::string("not reached"))
@@ -331,7 +332,10 @@ Subcommand add_control(CLI::App& root) {
       ->capture_default_str();
   app->add_option("--applied", o->applied, "Input sent from [u1]: midpoint, lower or upper")
       ->capture_default_str();
-  app->add_option("--fallback", o->fallback, "Without a proof: baseline or previous")
+  app->add_option("--fallback", o->fallback,
+                  "Without a proof: baseline (the baseline's input, unproved) or tail (while the "
+                  "last proof's horizon lasts, its interval for the period, which keeps that "
+                  "proof's guarantee; then the baseline)")
       ->capture_default_str();
   app->add_option("--refine-start", o->refine_start,
                   "Algorithm 2 bisects from: algorithm1 ([u1] found) or full-range")

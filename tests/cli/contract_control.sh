@@ -15,6 +15,40 @@ expect 2 "control missing params file" -- "$vnmpc" control --params "$tmp/none.j
 grep -q "none.json:1:1:" "$tmp/err" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control params error names file:line:col"; }
 expect 2 "control bad guide" -- "$vnmpc" control --y0 0,0,0,0 --guide best --out "$tmp/ctl_bad"
 expect_one_line "control bad guide"
+expect 2 "control bad fallback" -- "$vnmpc" control --y0 0,0,0,0 --fallback previous --out "$tmp/ctl_bad"
+expect_one_line "control bad fallback"
+# --fallback tail: a step without a proof sends the last proof's interval for its period while that
+# proof's horizon lasts, so the period stays covered (a box of 5 % of the paper's widths from
+# 150 deg, plant seed 3: 9 such steps, measured in docs/nmpc.md). Budgeted in simulations only.
+python3 - "$tmp/box5.json" <<'PY'
+import json, sys
+paper = {"mu1": [9.63318e-4, 1.22604e-3], "mu2": [2.19585e-3, 2.79471e-3], "mu3": [7.227e-4, 8.833e-4],
+         "mu4": [1.08271e-3, 1.37799e-3], "mug": [6.24299e-2, 8.44641e-2], "fv1": [0.043012, 0.13002],
+         "fv2": [0.000454, 0.001174]}
+box = {k: [(a + b) / 2 - 0.025 * (b - a), (a + b) / 2 + 0.025 * (b - a)] for k, (a, b) in paper.items()}
+json.dump({"model": "furuta-pendulum", "parameters": box}, open(sys.argv[1], "w"))
+PY
+for fb in tail baseline; do
+  expect 0 "control --fallback $fb" -- "$vnmpc" -q control --params "$tmp/box5.json" --plant-seed 3 --y0=0,0,2.6005:2.618,0 --t-end 1 --time-budget 0 --fallback $fb --no-png --out "$tmp/ctl_$fb"
+done
+python3 - "$tmp/ctl_tail" "$tmp/ctl_baseline" <<'PY' && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: control --fallback tail: covered steps"; }
+import csv, json, sys
+for d in sys.argv[1:]:
+    s = json.load(open(d + "/summary.json"))
+    rows = list(csv.DictReader(open(d + "/closed_loop.csv")))
+    assert s["proved_steps"] + s["tail_steps"] + s["uncovered_steps"] == s["steps"] == len(rows), s
+    tail = [r for r in rows if r["covered"] == "1" and r["proved"] == "0"]
+    assert len(tail) == s["tail_steps"], (len(tail), s)
+    for r in rows:
+        t, until = float(r["t"]), float(r["covered_until"])
+        assert (until >= t + 0.016 - 1e-12) if r["covered"] == "1" else until == t, r
+    assert s["guarantee_checks"]["plan_escapes"] == 0, s
+    if d.endswith("tail"):
+        assert s["tail_steps"] > 0, s
+        tail_uncovered = s["uncovered_steps"]
+    else:
+        assert s["tail_steps"] == 0 and s["uncovered_steps"] > tail_uncovered, s
+PY
 expect 2 "control bad threads" -- "$vnmpc" control --y0 0,0,0,0 --threads 3 --out "$tmp/ctl_bad"
 expect_one_line "control bad threads"
 # The input's limit: a torque, or a voltage through the DC motor at every admissible arm speed

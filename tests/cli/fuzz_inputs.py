@@ -177,7 +177,8 @@ def main():
                                                                        '0.042,' + v() + ',8.4'])],
                       ['--input-limit', v(), '--voltage-limit', v()],
                       ['--actuator', rng.choice(['voltage', 'torque', v()])],
-                      ['--actuator', 'voltage', '--voltage-limit', v()]]),
+                      ['--actuator', 'voltage', '--voltage-limit', v()],
+                      ['--fallback', rng.choice(['tail', 'baseline', v()])]]),
                 ['filter', '@r.csv', '--out', '@o.csv'] + rng.choice(
                     [['--order', v()], ['--cutoff', v()], ['--numtaps', v()], ['--pass', v()],
                      ['--encoder-cpr', v()], ['--kt', v()], ['--km', v()]]),

@@ -46,15 +46,13 @@ struct Run {
 ClosedLoopResult run_model(const OdeModel& m, const std::vector<Interval>& params,
                            const std::vector<Interval>& input_limits, double tolerance,
                            const std::vector<double>& plant, const std::vector<Interval>& y0_box,
-                           const std::vector<double>& y0, double t_end, int threads = 1) {
+                           const std::vector<double>& y0, double t_end, NmpcOptions o = {}) {
   NmpcProblem problem =
       make_nmpc_problem(m, params, FurutaPendulumDynamics::state_limits(), input_limits,
                         FurutaPendulumDynamics::upright_reference());
   if (tolerance > 0.0) problem.tolerance = tolerance;
   problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
   problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
-  NmpcOptions o;
-  o.threads = threads;
   ValidatedNmpc controller(problem, o);
   GuaranteedObserver observer(m, params, {0, 2}, o.integrator);
   ClosedLoopOptions c;
@@ -70,9 +68,12 @@ ClosedLoopResult run_model(const OdeModel& m, const std::vector<Interval>& param
 /// The SPEC model under the paper's limits.
 ClosedLoopResult run(const std::vector<Interval>& params, const std::vector<double>& plant,
                      const std::vector<Interval>& y0_box, const std::vector<double>& y0,
-                     double t_end, int threads = 1) {
+                     double t_end, int threads = 1, Fallback fallback = Fallback::kBaseline) {
+  NmpcOptions o;
+  o.threads = threads;
+  o.fallback = fallback;
   return run_model(model(), params, FurutaPendulumDynamics::input_limits(), 0.0, plant, y0_box, y0,
-                   t_end, threads);
+                   t_end, o);
 }
 
 std::vector<double> mids(const std::vector<Interval>& box) {
@@ -203,6 +204,99 @@ TEST(ClosedLoop, TheVoltageDrivenQubePointSwingsUpWithEveryStepProved) {
             << s.median_step_seconds * 1e3 << " ms\n";
 }
 
+/// The tail fallback's claims, checked on a finished loop: each step an earlier proof covers
+/// (unproved, covered) sent an input inside that proof's interval for its period, with no proof
+/// in between, and got that proof's tube for its period; and the plant leaves the state limits
+/// only after the horizon of every proof that covered a step before. Returns the samples of the
+/// tail-covered periods (the plant was checked against the proof's tube at each of them).
+long expect_limits_held_while_covered(const ClosedLoopResult& r, const std::string& what) {
+  const int np = NmpcProblem{}.horizon;
+  const double tc = NmpcProblem{}.period;
+  const std::vector<Interval> x = FurutaPendulumDynamics::state_limits();
+  auto outside = [&](const std::vector<double>& y) {
+    for (std::size_t i = 0; i < y.size(); ++i)
+      if (!x[i].contains(y[i])) return true;
+    return false;
+  };
+  double guaranteed = 0.0;  // the plant is inside the limits up to here, as proved so far
+  long tail_samples = 0;
+  for (std::size_t k = 0; k < r.steps.size(); ++k) {
+    const ClosedLoopStep& st = r.steps[k];
+    if (st.covered && !st.proved) {
+      const long j = std::lround((st.covered_until - np * tc) / tc);
+      EXPECT_GE(j, 0) << what;
+      EXPECT_LT(j, static_cast<long>(k)) << what;
+      if (j < 0 || j >= static_cast<long>(k)) return tail_samples;
+      const ClosedLoopStep& proof = r.steps[static_cast<std::size_t>(j)];
+      EXPECT_TRUE(proof.proved) << what << " step " << k;
+      for (std::size_t i = static_cast<std::size_t>(j) + 1; i < k; ++i)
+        EXPECT_FALSE(r.steps[i].proved) << what;
+      const std::size_t idx = k - static_cast<std::size_t>(j);
+      EXPECT_LT(idx, proof.inputs.size()) << what;
+      if (idx >= proof.inputs.size()) return tail_samples;
+      EXPECT_TRUE(proof.inputs[idx][0].contains(st.applied[0])) << what << " step " << k;
+      EXPECT_FALSE(st.planned.steps.empty()) << what << " step " << k;
+      tail_samples += static_cast<long>(st.samples.size());
+    }
+    if (st.covered) {
+      EXPECT_GE(st.covered_until, st.t + tc - 1e-12) << what;
+      guaranteed = std::max(guaranteed, st.covered_until);
+    }
+    for (const auto& [t, y] : st.samples) {
+      if (outside(y)) {
+        EXPECT_GT(t, guaranteed - 1e-12) << what << ": left the limits at " << t;
+      }
+    }
+  }
+  return tail_samples;
+}
+
+// An unproved step keeps the last proof's guarantee while that proof's horizon lasts: the
+// fallback sends a point of its interval for the period, so every input sent since the proof
+// lies in its intervals and the plant stays in its tube, inside the limits, to its horizon's end.
+// The case: the voltage-driven QUBE point (the spring model's least-squares point of the
+// training files, to the last digit: the rounded one above keeps the pendulum up) within 5 V
+// from 149-150 deg. Its proved plans let the pendulum fall past the top, where no 0.16 s plan
+// within 5 V keeps y3 below 2 pi. The last proof's tail covers the next 9 periods, and the plant
+// leaves the limits only after them; with the baseline's input as the fallback, the guarantee
+// ends at the first unproved step.
+TEST(ClosedLoop, AnUnprovedStepSendsTheLastProofsTailAndTheLimitsHoldToItsHorizon) {
+  const std::unique_ptr<OdeModel> volts =
+      furuta_pendulum_voltage_model(0.042, 0.042, 8.4, true, false);
+  const std::vector<double> p{
+      8.175672459080995e-05, 0.00027656998292509966, 0.00012800672484856128, 0.00012311385311751063,
+      0.014860417316795547,  0.0001546077689929451,  1.0270212150538061e-05, 0.0017080999345939051};
+  std::vector<Interval> point;
+  for (double v : p) point.push_back(Interval(v));
+  const std::vector<Interval> limits{Interval(-5.0, 5.0)};
+  const auto box = near_top();
+  const std::vector<double> y0{0, 0, box[2].mid(), 0};
+  const int np = NmpcProblem{}.horizon;
+  for (Fallback f : {Fallback::kProvedTail, Fallback::kBaseline}) {
+    const std::string what = to_string(f);
+    NmpcOptions o;
+    o.fallback = f;
+    const ClosedLoopResult r = run_model(*volts, point, limits, 10.0 / 64.0, p, box, y0, 2.4, o);
+    const ClosedLoopSummary& s = r.summary;
+    EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0) << what;
+    EXPECT_FALSE(s.model_refuted) << what;
+    EXPECT_FALSE(s.constraints_held) << what << ": the case is one whose proofs lapse";
+    EXPECT_GT(s.uncovered_steps, 0) << what;
+    EXPECT_EQ(s.proved_steps + s.tail_steps + s.uncovered_steps, s.steps) << what;
+    const long tail_samples = expect_limits_held_while_covered(r, what);
+    if (f == Fallback::kBaseline) {
+      EXPECT_EQ(s.tail_steps, 0) << what;
+    } else {
+      EXPECT_GE(s.tail_steps, np - 1) << what;
+      EXPECT_GT(tail_samples, 0) << what;
+    }
+    std::cout << "[figure] QUBE point, 5 V from 150 deg, fallback " << what << ": "
+              << s.proved_steps << " proved, " << s.tail_steps << " covered by a tail, "
+              << s.uncovered_steps << " uncovered of " << s.steps << "; " << s.checks
+              << " checks, 0 escapes\n";
+  }
+}
+
 TEST(ClosedLoop, IdentifiedSizeBoxesSwingUpPlantsDrawnInside) {
   // Boxes of 2 % of the paper's widths (what output-error identification gives, issue 11), the
   // plant drawn inside by seed: proved most of the time, and always safe.
@@ -226,6 +320,7 @@ TEST(ClosedLoop, GuaranteesHoldOverTenThousandStepsAndAShrunkTubeIsCaught) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   long steps = 0, checks = 0, escapes = 0, proved = 0, mutated_escapes = 0;
+  long tail_steps = 0, tail_samples = 0;
   int runs = 0;
   while (steps < kGuaranteeSteps) {
     const double share = std::vector<double>{0.0, 0.005, 0.02}[runs % 3];
@@ -237,13 +332,21 @@ TEST(ClosedLoop, GuaranteesHoldOverTenThousandStepsAndAShrunkTubeIsCaught) {
                                     Interval(y3 - 0.005, y3 + 0.005), Interval(-0.05, 0.05)};
     std::vector<double> y0;
     for (const auto& x : box) y0.push_back(x.lo() + unit(rng) * x.width());
-    ClosedLoopResult r = run(p, plant, box, y0, 1.0);
+    // Every other pair of runs sends the last proof's tail when a step finds no proof.
+    const bool tail = (runs / 2) % 2 == 1;
+    ClosedLoopResult r =
+        run(p, plant, box, y0, 1.0, 1, tail ? Fallback::kProvedTail : Fallback::kBaseline);
     ++runs;
     steps += r.summary.steps;
     proved += r.summary.proved_steps;
     checks += r.summary.checks;
     escapes += r.summary.prediction_escapes + r.summary.plan_escapes + r.summary.box_escapes;
-    EXPECT_TRUE(r.summary.constraints_held) << "run " << runs;
+    if (tail) {
+      tail_steps += r.summary.tail_steps;
+      tail_samples += expect_limits_held_while_covered(r, "run " + std::to_string(runs));
+    } else {
+      EXPECT_TRUE(r.summary.constraints_held) << "run " << runs;
+    }
     EXPECT_FALSE(r.summary.model_refuted) << "run " << runs;
     // Mutation: every predicted and planned tube box shrunk to 30 % about its centre.
     for (auto& s : r.steps) {
@@ -261,9 +364,11 @@ TEST(ClosedLoop, GuaranteesHoldOverTenThousandStepsAndAShrunkTubeIsCaught) {
   EXPECT_EQ(escapes, 0);
   EXPECT_GT(mutated_escapes, 0);
   EXPECT_GT(proved, steps / 2);
+  EXPECT_GT(tail_steps, 0);
   std::cout << "[soundness] closed loop: " << runs << " runs, " << steps << " steps (" << proved
             << " proved), " << checks << " checks, " << escapes
-            << " escapes; shrunk tubes: " << mutated_escapes << " escapes\n";
+            << " escapes; shrunk tubes: " << mutated_escapes << " escapes; " << tail_steps
+            << " steps covered by a proof's tail, " << tail_samples << " plant samples in them\n";
 }
 
 TEST(ClosedLoop, APlantOutsideThePointModelIsRefutedNotProved) {
