@@ -475,7 +475,10 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     Node node = std::move(stack[k].back());
     stack[k].pop_back();
     if (!node.evaluated) {
-      if (over_budget(1, single.predict())) {
+      // A step's first simulation starts whenever time is left (the hard stop bounds it), so
+      // that the prediction is measured again: one slow period (the machine busy) would
+      // otherwise leave it too high for any later step to start one, and no step would search.
+      if (over_budget(1, out.simulations == 0 ? 0.0 : single.predict())) {
         budget = true;
         break;
       }
@@ -506,7 +509,13 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
     } else if (!wide) {
       continue;  // dead end
     }
-    if (over_budget(2, pair.last > 0.0 ? pair.predict() : pair_factor * single.predict())) {
+    // A pair costs about pair_factor simulations; its own last two, measured in an earlier
+    // step, are capped by twice that, so that a slow pair long ago does not stop every
+    // bisection after it.
+    const double pair_predicted =
+        pair.last > 0.0 ? std::min(pair.predict(), 2.0 * pair_factor * single.predict())
+                        : pair_factor * single.predict();
+    if (over_budget(2, pair_predicted)) {
       budget = true;
       break;
     }

@@ -220,5 +220,31 @@ TEST(ValidatedNmpc, TheTimeBudgetIsADeadlineForThePeriodAndTheFallbackIsTheGuide
   }
 }
 
+// The search's time budget predicts what a simulation will cost from the last ones. A step
+// whose simulations ran slow (here every one: steps of at most 1 us, so that a period takes far
+// longer than the period; on a real machine, a busy one) must not leave a prediction that stops
+// every later step from starting one: the first simulation of a step starts while time is left,
+// and the period's hard stop bounds it. (Before, a prediction above the budget was never measured
+// again: under load one QUBE run proved 2 of 188 steps, the last 181 with 0 simulations each.)
+TEST(ValidatedNmpc, AStepAfterASlowOneStillSearches) {
+  FurutaPendulum model;
+  const NmpcProblem p = pendulum_problem(model, paper_parameters().midpoint().values);
+  const std::vector<Interval> box{Interval(0.0), Interval(0.0), Interval(-0.01, 0.01),
+                                  Interval(0.0)};
+  NmpcOptions o;
+  o.time_budget = NmpcOptions::real_time_budget(p.period);
+  o.integrator.max_step = 1e-6;
+  ValidatedNmpc c(p, o);
+  const NmpcStepSummary first = c.step(box, 0.0);
+  EXPECT_FALSE(first.proved);
+  EXPECT_GE(first.simulations, 1);
+  for (int k = 1; k <= 3; ++k) {
+    const NmpcStepSummary next = c.step(box, k * p.period);
+    EXPECT_FALSE(next.proved);
+    EXPECT_GE(next.simulations, 1) << "step " << k;
+    ASSERT_EQ(next.applied.size(), 1u);
+  }
+}
+
 }  // namespace
 }  // namespace vnmpc
