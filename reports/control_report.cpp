@@ -174,6 +174,9 @@ std::vector<std::pair<std::string, std::vector<unsigned char>>> control_figures(
   Boxes proved{"proved [u1]", {}, blue, true};
   Series applied{"applied", {}, {}, black, 2};
   Boxes marks{"applied without proof", {}, red, true};
+  Boxes tails{"a proof's tail (covered)", {}, Color{230, 140, 0}, true};
+  // Unproved steps as short marks, a fortieth of the input's range tall.
+  const double mark = 0.0125 * pr.input_limits[0].width();
   for (const auto& s : steps) {
     if (!s.inputs.empty())
       proved.boxes.push_back({s.t, s.t + pr.period, s.inputs[0][0].lo(), s.inputs[0][0].hi()});
@@ -181,9 +184,10 @@ std::vector<std::pair<std::string, std::vector<unsigned char>>> control_figures(
     applied.y.push_back(s.applied[0]);
     applied.x.push_back(s.t + pr.period);
     applied.y.push_back(s.applied[0]);
-    if (!s.proved)  // unproved steps as short marks
-      marks.boxes.push_back(
-          {s.t + 0.2 * pr.period, s.t + 0.8 * pr.period, s.applied[0] - 0.1, s.applied[0] + 0.1});
+    if (!s.proved)
+      (s.covered ? tails : marks)
+          .boxes.push_back({s.t + 0.2 * pr.period, s.t + 0.8 * pr.period, s.applied[0] - mark,
+                            s.applied[0] + mark});
   }
   f.bands.push_back(
       {"input limits",
@@ -193,6 +197,7 @@ std::vector<std::pair<std::string, std::vector<unsigned char>>> control_figures(
        Color{235, 235, 235}});
   f.boxes.push_back(proved);
   if (!marks.boxes.empty()) f.boxes.push_back(marks);
+  if (!tails.boxes.empty()) f.boxes.push_back(tails);
   f.series.push_back(applied);
   out.emplace_back(prefix + "control_input.png", render_png(f));
   return out;

@@ -155,9 +155,39 @@ std::vector<unsigned char> render_png(const Figure& f) {
   for (const auto& b : f.bands) measure(b.label);
   for (const auto& b : f.boxes) measure(b.label);
   for (const auto& s : f.series) measure(s.label);
+  // The legend goes in the corner of the plot area where it hides the least of the content
+  // (pixels darker than the light bands and the grid), on a white backing; the upper right wins
+  // ties.
+  int entries = 0;
+  for (const auto& b : f.bands) entries += !b.label.empty();
+  for (const auto& b : f.boxes) entries += !b.label.empty();
+  for (const auto& s : f.series) entries += !s.label.empty();
+  const int lw = std::min(widest + 45, pw - 10), lh = std::min(20 * entries + 6, ph - 10);
+  int lx0 = left + pw - lw - 5, ly0 = top + 5;
+  if (entries > 0 && lw > 0 && lh > 0) {
+    long best = -1;
+    for (const auto& [cx, cy] :
+         {std::pair{left + pw - lw - 5, top + 5}, std::pair{left + 5, top + 5},
+          std::pair{left + pw - lw - 5, top + ph - lh - 5},
+          std::pair{left + 5, top + ph - lh - 5}}) {
+      long hidden = 0;
+      const cv::Mat area = img(cv::Rect(cx, cy, lw, lh));
+      for (int y = 0; y < area.rows; ++y) {
+        for (int x = 0; x < area.cols; ++x) {
+          const auto px = area.at<cv::Vec3b>(y, x);
+          hidden += std::min({px[0], px[1], px[2]}) < 200;
+        }
+      }
+      if (best < 0 || hidden < best) best = hidden, lx0 = cx, ly0 = cy;
+    }
+    cv::Mat back = img(cv::Rect(lx0, ly0, lw, lh));
+    cv::Mat white(back.size(), back.type(), cv::Scalar(255, 255, 255));
+    cv::addWeighted(white, 0.8, back, 0.2, 0.0, back);
+  }
+  ly = ly0 + 13;
   auto legend = [&](const std::string& text, Color c, bool patch) {
     if (text.empty()) return;
-    const int lx = std::max(left + 5, left + pw - widest - 45);
+    const int lx = lx0 + 5;
     if (patch) {
       cv::rectangle(img, {lx, ly - 9}, {lx + 22, ly + 3}, bgr(c), cv::FILLED);
     } else {

@@ -37,6 +37,37 @@ TEST(Plot, RendersADecodablePngWithTheContent) {
   EXPECT_TRUE(red);
 }
 
+// The legend goes where it hides the least: with the data crowding the upper right, its
+// patches (an entry of a colour found nowhere else) are drawn in another corner.
+TEST(Plot, TheLegendAvoidsTheCornerTheDataFill) {
+  Figure f;
+  f.width = 400;
+  f.height = 300;
+  Series s{"data", {}, {}, {255, 0, 0}, 3};
+  for (int i = 0; i <= 200; ++i) {
+    s.x.push_back(0.5 + 0.5 * i / 200.0);
+    s.y.push_back(i % 2 ? 1.0 : 0.4);  // a dense zigzag over the upper right quarter
+  }
+  s.x.push_back(0.0);  // the axes reach down to 0
+  s.y.push_back(0.0);
+  f.series.push_back(s);
+  f.boxes.push_back({"marker", {}, {0, 255, 0}, true});
+  const cv::Mat img = cv::imdecode(render_png(f), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  int green = 0, green_upper_right = 0;
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      const auto p = img.at<cv::Vec3b>(y, x);
+      if (p[1] > 200 && p[0] < 60 && p[2] < 60) {
+        ++green;
+        green_upper_right += x > img.cols / 2 && y < img.rows / 2;
+      }
+    }
+  }
+  EXPECT_GT(green, 50);
+  EXPECT_EQ(green_upper_right, 0);
+}
+
 TEST(Plot, NiceTicksCoverTheRange) {
   const auto t = nice_ticks(0.013, 0.161);
   ASSERT_GE(t.size(), 3u);
