@@ -6,6 +6,14 @@
 
 namespace vnmpc {
 
+namespace {
+std::vector<Interval> hull_of(const std::vector<Interval>& a, const std::vector<Interval>& b) {
+  std::vector<Interval> out(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) out[i] = hull(a[i], b[i]);
+  return out;
+}
+}  // namespace
+
 std::string to_string(ObserverStatus status) {
   switch (status) {
     case ObserverStatus::kOk:
@@ -151,30 +159,148 @@ ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
   if (readings.size() != measured_.size())
     throw std::invalid_argument("expected one reading per sensor");
   ObserverUpdate out;
-  // Continue from the last corrected set when it is the given box at t0 (its correlations, and
-  // what the readings taught about the parameters, carry over); otherwise start from the box.
-  bool carry = have_state_ && state_.t == t0 && state_.box == box;
-  SetState st = carry ? state_ : integrator_.initial(box, params_, t0);
-  const ValidatedIntegratorSummary s =
-      integrator_.advance(st, params_, input, t1, &out.tube, nullptr, variation);
-  out.predicted = st.box;
-  out.box = st.box;
+  // Two predictions when the last corrected set is the given box's at t0: from that set (its
+  // correlations, and what the readings taught about the parameters, carry over) and afresh
+  // from the box (its symbols new). A carried set can degrade while a fresh one stays narrow,
+  // or the other way round (the closed loop of a 5 % box: y4 within +-288 rad/s carried, +-0.1
+  // afresh). Each holds the true state, so their intersection does.
+  struct Attempt {
+    SetState st;
+    Tube tube;
+    bool ok = false;          // validated to t1
+    bool consistent = false;  // and its correction by the readings is not empty
+    std::vector<Interval> predicted;
+  };
+  auto attempt = [&](SetState from) {
+    Attempt a;
+    a.st = std::move(from);
+    a.ok = integrator_.advance(a.st, params_, input, t1, &a.tube, nullptr, variation).ok();
+    a.predicted = a.st.box;
+    if (a.ok) a.consistent = correct_with_readings(a.st, measured_, readings);
+    return a;
+  };
+  std::vector<Attempt> tries;
+  const bool carry = have_state_ && state_.t == t0 && last_box_ == box;
+  if (carry) tries.push_back(attempt(state_));
+  if (!carry || afresh_) tries.push_back(attempt(integrator_.initial(box, params_, t0)));
   have_state_ = false;
-  if (!s.ok()) {
-    // Not at t1: the last validated set is at s.t_reached. The box is the readings and that set,
-    // and is not proved.
-    out.status = ObserverStatus::kIntegratorFailure;
-    for (std::size_t j = 0; j < measured_.size(); ++j) out.box[measured_[j]] = readings[j];
-  } else if (!correct_with_readings(st, measured_, readings)) {
+  const Attempt* refuting = nullptr;
+  std::vector<const Attempt*> good;
+  for (const Attempt& a : tries) {
+    if (a.ok && !a.consistent) refuting = &a;
+    if (a.ok && a.consistent) good.push_back(&a);
+  }
+  auto refute = [&](const Attempt& a) {
     out.status = ObserverStatus::kRefuted;
+    out.predicted = a.predicted;
+    out.box = a.predicted;
+    out.tube = a.tube;
     for (std::size_t j = 0; j < measured_.size(); ++j) out.box[measured_[j]] = readings[j];
+  };
+  if (refuting) {
+    // A validated prediction that no reading agrees with: the model is refuted.
+    refute(*refuting);
+  } else if (good.empty()) {
+    const Attempt& fresh = tries.back();
+    if (max_pieces_ > 1 && split_update(box, input, t0, t1, readings, variation, out)) {
+      // Split: out is the hull of the pieces (see split_update).
+    } else {
+      // Not at t1: the last validated set is at the time reached. The box is the readings and
+      // that set, and is not proved.
+      out.status = ObserverStatus::kIntegratorFailure;
+      out.predicted = fresh.predicted;
+      out.box = fresh.predicted;
+      out.tube = fresh.tube;
+      for (std::size_t j = 0; j < measured_.size(); ++j) out.box[measured_[j]] = readings[j];
+    }
   } else {
-    out.box = st.box;
-    state_ = std::move(st);
-    have_state_ = true;
+    out.box = good[0]->st.box;
+    out.predicted = good[0]->predicted;
+    bool empty = false;
+    for (std::size_t k = 1; k < good.size(); ++k) {
+      for (std::size_t i = 0; i < out.box.size(); ++i) {
+        out.box[i] = intersect(out.box[i], good[k]->st.box[i]);
+        out.predicted[i] = intersect(out.predicted[i], good[k]->predicted[i]);
+        empty |= out.box[i].is_empty();
+      }
+    }
+    if (empty) {
+      // Two enclosures of the true state with nothing in common: refuted.
+      refute(*good.back());
+    } else {
+      // Carry the set whose box is narrower, relative to the two (sum of width shares).
+      const Attempt* keep = good[0];
+      if (good.size() > 1) {
+        double share[2] = {0.0, 0.0};
+        for (std::size_t i = 0; i < out.box.size(); ++i) {
+          const double w0 = good[0]->st.box[i].width(), w1 = good[1]->st.box[i].width();
+          const double w = std::max(w0, w1);
+          if (w > 0.0) share[0] += w0 / w, share[1] += w1 / w;
+        }
+        if (share[1] < share[0]) keep = good[1];
+      }
+      out.status = ObserverStatus::kOk;
+      out.tube = keep->tube;
+      state_ = keep->st;
+      last_box_ = out.box;
+      have_state_ = true;
+    }
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
+}
+
+bool GuaranteedObserver::split_update(const std::vector<Interval>& box,
+                                      const std::vector<Interval>& input, double t0, double t1,
+                                      const std::vector<Interval>& readings,
+                                      const std::vector<double>* variation, ObserverUpdate& out) {
+  // Pieces of the box at t0, each bisected along its widest component while its prediction
+  // fails, up to max_pieces_ in all. The true state lies in one piece, so it lies in the hull
+  // of the pieces whose corrected sets are not empty.
+  std::vector<std::vector<Interval>> todo{box};
+  int pieces = 1;
+  std::vector<Interval> hull_box, hull_predicted;
+  Tube tube;
+  while (!todo.empty()) {
+    std::vector<Interval> piece = std::move(todo.back());
+    todo.pop_back();
+    SetState st = integrator_.initial(piece, params_, t0);
+    Tube piece_tube;
+    const ValidatedIntegratorSummary s =
+        integrator_.advance(st, params_, input, t1, &piece_tube, nullptr, variation);
+    if (!s.ok()) {
+      if (pieces >= max_pieces_) return false;
+      std::size_t w = 0;
+      for (std::size_t i = 1; i < piece.size(); ++i)
+        if (piece[i].width() > piece[w].width()) w = i;
+      if (!(piece[w].width() > 0.0)) return false;
+      auto [lo, hi] = piece[w].bisect();
+      std::vector<Interval> other = piece;
+      piece[w] = lo;
+      other[w] = hi;
+      todo.push_back(std::move(piece));
+      todo.push_back(std::move(other));
+      ++pieces;
+      continue;
+    }
+    const std::vector<Interval> predicted = st.box;
+    for (auto& step : piece_tube.steps) tube.steps.push_back(std::move(step));
+    hull_predicted = hull_predicted.empty() ? predicted : hull_of(hull_predicted, predicted);
+    if (!correct_with_readings(st, measured_, readings)) continue;  // this piece is refuted
+    hull_box = hull_box.empty() ? st.box : hull_of(hull_box, st.box);
+  }
+  out.pieces = pieces;
+  out.predicted = hull_predicted;
+  out.tube = std::move(tube);
+  if (hull_box.empty()) {
+    out.status = ObserverStatus::kRefuted;
+    out.box = hull_predicted;
+    for (std::size_t j = 0; j < measured_.size(); ++j) out.box[measured_[j]] = readings[j];
+  } else {
+    out.status = ObserverStatus::kOk;
+    out.box = hull_box;
+  }
+  return true;
 }
 
 ValidatedIntegratorOptions GuaranteedObserver::integrator_options(ValidatedIntegratorOptions o) {

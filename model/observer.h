@@ -12,7 +12,9 @@
 // and intersected with its box. So an angle reading also narrows the speeds it is correlated
 // with. Sound: the true state is c + A s* + B r* for some (s*, r*) in the boxes, which satisfies
 // every reading. The contracted set is carried to the next step (see integrator_options()), so
-// the correlations, and what the readings say of the parameters, accumulate.
+// the correlations, and what the readings say of the parameters, accumulate; each step also
+// predicts afresh from the box, and the box is the intersection of the two corrected sets' (the
+// narrower set is the one carried on), since a carried set can degrade where a fresh one does not.
 //
 // An empty intersection means no plant of the model box, started in the previous box and
 // driven by the applied input, could have produced the readings: the model (or a sensor bound)
@@ -38,6 +40,9 @@ struct ObserverUpdate {
   std::vector<Interval> box;        ///< the state box at the new instant
   std::vector<Interval> predicted;  ///< the prediction before the readings
   Tube tube;                        ///< the prediction's tube over the period
+  /// Pieces the prediction took: 1, or more when the set was too wide for one and was split
+  /// (GuaranteedObserver::set_max_pieces); then box, predicted and tube are the pieces' hulls.
+  int pieces = 1;
   double seconds = 0.0;
 };
 
@@ -60,6 +65,15 @@ class GuaranteedObserver {
                         const std::vector<double>* variation = nullptr);
 
   const std::vector<int>& measured() const { return measured_; }
+  /// A period whose prediction cannot be validated from the whole box is predicted again from
+  /// pieces of the box at t0, each bisected along its widest component while its prediction
+  /// fails, up to `n` pieces (1: never split; default 8). The update is then the hull of the
+  /// pieces that agree with the readings (none: refuted), and the next update starts from its box.
+  void set_max_pieces(int n) { max_pieces_ = n < 1 ? 1 : n; }
+  /// Whether a step that carries the last corrected set also predicts afresh from the box and
+  /// intersects the two (default true; false: the carried set alone, as before 2026-12-24).
+  void set_predict_afresh(bool on) { afresh_ = on; }
+  int max_pieces() const { return max_pieces_; }
 
   /// The observer's integrator settings: `o` without product symbols. The corrected set, with
   /// its contracted symbols, is carried to the next step; that is sound for symbols that stand
@@ -75,7 +89,13 @@ class GuaranteedObserver {
   std::vector<int> measured_;
   ValidatedIntegrator integrator_;
   SetState state_;
+  std::vector<Interval> last_box_;  // the box the last update returned (state_'s, or narrower)
   bool have_state_ = false;
+  int max_pieces_ = 8;
+  bool afresh_ = true;
+  bool split_update(const std::vector<Interval>& box, const std::vector<Interval>& input, double t0,
+                    double t1, const std::vector<Interval>& readings,
+                    const std::vector<double>* variation, ObserverUpdate& out);
 };
 
 /// The contraction step alone (exposed for tests): intersects `state` (a set at one time) with

@@ -92,7 +92,8 @@ struct ClosedLoopStep {
   bool proved = false;
   /// The period is covered by a proof (NmpcStepSummary::covered): this step's, or an earlier
   /// one's whose tail the fallback sent; and this step's box is proved (so was the proof's). The
-  /// plant then stays inside the state limits to `covered_until`.
+  /// plant then stays inside the state limits over the period, and to `covered_until` if the
+  /// steps after it are covered by the same proof.
   bool covered = false;
   double covered_until = 0.0;
   std::vector<double> applied;                ///< on [t, t + Tc)

@@ -150,9 +150,10 @@ struct NmpcStepSummary {
   /// The input sent lies in the intervals of a proof whose horizon has not ended: this step's
   /// (proved), or, with Fallback::kProvedTail, the last proof's, every input sent since lying in
   /// its intervals too (assuming the caller sent `applied` at every step, one period apart).
-  /// Then the plant stays inside the state limits up to `covered_until`, given that the state
-  /// box of the proof's step held the plant's state and the model holds the plant. Otherwise
-  /// covered_until is t: no proof covers what follows.
+  /// Then the plant stays inside the state limits over this period, and up to `covered_until` if
+  /// the steps after it send that proof's intervals too (the tail fallback does while it can),
+  /// given that the state box of the proof's step held the plant's state and the model holds
+  /// the plant. Otherwise covered_until is t: no proof covers what follows.
   bool covered = false;
   double covered_until = 0.0;
   double covered_from = 0.0;  ///< the time of the covering proof's step (t when proved)

@@ -206,9 +206,10 @@ TEST(ClosedLoop, TheVoltageDrivenQubePointSwingsUpWithEveryStepProved) {
 
 /// The tail fallback's claims, checked on a finished loop: each step an earlier proof covers
 /// (unproved, covered) sent an input inside that proof's interval for its period, with no proof
-/// in between, and got that proof's tube for its period; and the plant leaves the state limits
-/// only after the horizon of every proof that covered a step before. Returns the samples of the
-/// tail-covered periods (the plant was checked against the proof's tube at each of them).
+/// in between, and got that proof's tube for its period; and the plant is inside the state
+/// limits at every sample of every covered period (it may leave them only where no proof covers
+/// it). Returns the samples of the tail-covered periods (the plant was checked against the
+/// proof's tube at each of them).
 long expect_limits_held_while_covered(const ClosedLoopResult& r, const std::string& what) {
   const int np = NmpcProblem{}.horizon;
   const double tc = NmpcProblem{}.period;
@@ -218,7 +219,6 @@ long expect_limits_held_while_covered(const ClosedLoopResult& r, const std::stri
       if (!x[i].contains(y[i])) return true;
     return false;
   };
-  double guaranteed = 0.0;  // the plant is inside the limits up to here, as proved so far
   long tail_samples = 0;
   for (std::size_t k = 0; k < r.steps.size(); ++k) {
     const ClosedLoopStep& st = r.steps[k];
@@ -240,12 +240,8 @@ long expect_limits_held_while_covered(const ClosedLoopResult& r, const std::stri
     }
     if (st.covered) {
       EXPECT_GE(st.covered_until, st.t + tc - 1e-12) << what;
-      guaranteed = std::max(guaranteed, st.covered_until);
-    }
-    for (const auto& [t, y] : st.samples) {
-      if (outside(y)) {
-        EXPECT_GT(t, guaranteed - 1e-12) << what << ": left the limits at " << t;
-      }
+      for (const auto& [t, y] : st.samples)
+        EXPECT_FALSE(outside(y)) << what << ": left the limits at " << t << ", a covered period";
     }
   }
   return tail_samples;
@@ -269,14 +265,16 @@ TEST(ClosedLoop, AnUnprovedStepSendsTheLastProofsTailAndTheLimitsHoldToItsHorizo
   std::vector<Interval> point;
   for (double v : p) point.push_back(Interval(v));
   const std::vector<Interval> limits{Interval(-5.0, 5.0)};
-  const auto box = near_top();
+  // The CLI's --y0=0,0,2.6005:2.618,0 (the case of docs/nmpc.md), the plant at its midpoint.
+  const std::vector<Interval> box{Interval(0.0), Interval(0.0), Interval(2.6005, 2.618),
+                                  Interval(0.0)};
   const std::vector<double> y0{0, 0, box[2].mid(), 0};
   const int np = NmpcProblem{}.horizon;
   for (Fallback f : {Fallback::kProvedTail, Fallback::kBaseline}) {
     const std::string what = to_string(f);
     NmpcOptions o;
     o.fallback = f;
-    const ClosedLoopResult r = run_model(*volts, point, limits, 10.0 / 64.0, p, box, y0, 2.4, o);
+    const ClosedLoopResult r = run_model(*volts, point, limits, 10.0 / 64.0, p, box, y0, 3.0, o);
     const ClosedLoopSummary& s = r.summary;
     EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0) << what;
     EXPECT_FALSE(s.model_refuted) << what;
@@ -295,6 +293,63 @@ TEST(ClosedLoop, AnUnprovedStepSendsTheLastProofsTailAndTheLimitsHoldToItsHorizo
               << s.uncovered_steps << " uncovered of " << s.steps << "; " << s.checks
               << " checks, 0 escapes\n";
   }
+}
+
+// The observer carries its corrected set from step to step, and that set can degrade: with a box
+// of 5 % of the paper's widths and this plant inside it (`vnmpc control --plant-seed 4`), the
+// carried set's speeds grew to +-288 rad/s within 0.42 s, its prediction then failed, and no
+// step was proved. Each step now also predicts afresh from the box and keeps the intersection.
+TEST(ClosedLoop, TheObserversFreshPredictionKeepsAFivePercentBoxProving) {
+  // The box as `vnmpc control --params` read it from a file written by Python (the 5 % box to
+  // 17 digits; shrunk_box(0.05) differs in the last bits, and this loop is sensitive to them).
+  const std::vector<Interval> p{Interval(0.00108811095, 0.00110124705),
+                                Interval(0.0024803085, 0.0025102515),
+                                Interval(0.0007989849999999999, 0.0008070149999999999),
+                                Interval(0.0012229679999999998, 0.0012377319999999999),
+                                Interval(0.072896145, 0.073997855),
+                                Interval(0.0843408, 0.0886912),
+                                Interval(0.0007959999999999999, 0.000832)};
+  const std::vector<double> plant{
+      0.0010984299908913349, 0.002493897524040154, 0.0008037568325562596, 0.0012238879428680173,
+      0.07349986251321315,   0.08458610340832894,  0.0008262835088399846};
+  int proved[2] = {0, 0};
+#ifdef VNMPC_SANITIZE
+  const std::vector<bool> runs{true};  // the carried set alone takes 10x longer, and 10x there
+#else
+  const std::vector<bool> runs{true, false};
+#endif
+  for (bool afresh : runs) {
+    NmpcProblem problem = make_nmpc_problem(model(), p, FurutaPendulumDynamics::state_limits(),
+                                            FurutaPendulumDynamics::input_limits(),
+                                            FurutaPendulumDynamics::upright_reference());
+    problem.state_weights = FurutaPendulumDynamics::swing_up_state_weights();
+    problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
+    ValidatedNmpc controller(problem, NmpcOptions{});
+    GuaranteedObserver observer(model(), p, {0, 2}, NmpcOptions{}.integrator);
+    observer.set_predict_afresh(afresh);
+    ClosedLoopOptions c;
+    c.t_end = 1.0;
+    c.y0_box = hanging();
+    c.y0 = {0, 0, 0, 0};
+    c.encoders.measured = {0, 2};
+    c.encoders.step = {2 * M_PI / 8192, 2 * M_PI / 8192};
+    const ClosedLoopResult r =
+        run_closed_loop(controller, observer, model_plant(model(), plant), c);
+    const ClosedLoopSummary& s = r.summary;
+    EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0) << afresh;
+    EXPECT_FALSE(s.model_refuted) << afresh;
+    proved[afresh ? 0 : 1] = s.proved_steps;
+    if (afresh) {
+      expect_swing_up(s, "afresh");
+      EXPECT_GE(s.proved_steps, 50);
+      for (const auto& st : r.steps) EXPECT_EQ(st.observer, ObserverStatus::kOk) << st.t;
+    }
+  }
+  if (runs.size() > 1) {
+    EXPECT_LT(proved[1], 10) << "the carried set alone: the case shows what the fresh one adds";
+  }
+  std::cout << "[figure] 5 % box, plant of seed 4, from hanging: " << proved[0]
+            << " of 63 steps proved with the fresh prediction, " << proved[1] << " without\n";
 }
 
 TEST(ClosedLoop, IdentifiedSizeBoxesSwingUpPlantsDrawnInside) {
