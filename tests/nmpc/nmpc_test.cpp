@@ -170,6 +170,63 @@ TEST(Observer, ReportsReadingsThatContradictThePrediction) {
   EXPECT_THROW(GuaranteedObserver(model, mid, {4}), std::invalid_argument);
 }
 
+// A period the whole box cannot be predicted over (speeds within +-40 rad/s, a box of 30 % of the
+// paper's widths) is predicted from pieces of the box (4 here), and the update is the hull of the
+// pieces that agree with the readings: every sampled plant, its parameters and start drawn in
+// the boxes, ends inside it. Without pieces the same update fails.
+TEST(Observer, APeriodTheWholeBoxCannotPredictIsPredictedFromPieces) {
+  FurutaPendulum model;
+  std::vector<Interval> p;
+  for (const auto& x : paper_parameters().values) {
+    const double c = x.mid(), r = 0.15 * x.width();
+    p.push_back(Interval(c - r, c + r));
+  }
+  const std::vector<Interval> box{Interval(-0.01, 0.01), Interval(-40.0, 40.0), Interval(2.0, 2.1),
+                                  Interval(-40.0, 40.0)};
+  const double t1 = 0.016;
+  {
+    GuaranteedObserver whole(model, p, {0, 2});
+    whole.set_max_pieces(1);
+    const ObserverUpdate up =
+        whole.update(box, {Interval(0.0)}, 0.0, t1, {Interval(-10, 10), Interval(-10, 10)});
+    EXPECT_EQ(up.status, ObserverStatus::kIntegratorFailure);
+  }
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  auto draw = [&](const Interval& x) { return x.lo() + unit(rng) * x.width(); };
+  int inside = 0, pieces = 0, narrowed = 0;
+  const int samples = 60;
+  for (int k = 0; k < samples; ++k) {
+    std::vector<double> pv, y0;
+    for (const auto& x : p) pv.push_back(draw(x));
+    for (const auto& x : box) y0.push_back(draw(x));
+    const double tau[1] = {0.0};
+    const auto traj =
+        integrate_point([&](const double* y, double* dy) { model.rhs(y, tau, pv.data(), dy); }, y0,
+                        {0.0, t1}, {}, "the sampled plant");
+    const std::vector<double>& y1 = traj.back();
+    // Readings: each angle within 2 mrad, the true value placed at random inside.
+    std::vector<Interval> readings;
+    for (int i : {0, 2}) {
+      const double off = 0.002 * unit(rng);
+      readings.push_back(Interval(y1[i] - off, y1[i] + 0.002 - off));
+    }
+    GuaranteedObserver obs(model, p, {0, 2});
+    const ObserverUpdate up = obs.update(box, {Interval(0.0)}, 0.0, t1, readings);
+    ASSERT_EQ(up.status, ObserverStatus::kOk) << k;
+    pieces = std::max(pieces, up.pieces);
+    bool in = true;
+    for (int i = 0; i < 4; ++i) in &= up.box[i].lo() <= y1[i] && y1[i] <= up.box[i].hi();
+    inside += in;
+    narrowed += up.box[3].width() < up.predicted[3].width();
+  }
+  EXPECT_EQ(inside, samples);
+  EXPECT_GE(pieces, 2);
+  EXPECT_GT(narrowed, 0);  // the readings narrow the hull's speeds too
+  std::cout << "[soundness] observer from pieces: " << inside << " of " << samples
+            << " sampled plants inside, up to " << pieces << " pieces\n";
+}
+
 TEST(Baseline, SwingsThePointModelUpInItsPrediction) {
   FurutaPendulum model;
   const NmpcProblem p = pendulum_problem(model, paper_parameters().midpoint().values);
