@@ -67,7 +67,7 @@ class GuaranteedObserver {
   const std::vector<int>& measured() const { return measured_; }
   /// A period whose prediction cannot be validated from the whole box is predicted again from
   /// pieces of the box at t0, each bisected along its widest component while its prediction
-  /// fails, up to `n` pieces (1: never split; default 8). The update is then the hull of the
+  /// fails, up to `n` pieces (default 1: never split). The update is then the hull of the
   /// pieces that agree with the readings (none: refuted), and the next update starts from its box.
   void set_max_pieces(int n) { max_pieces_ = n < 1 ? 1 : n; }
   /// Whether a step that carries the last corrected set also predicts afresh from the box and
@@ -91,7 +91,7 @@ class GuaranteedObserver {
   SetState state_;
   std::vector<Interval> last_box_;  // the box the last update returned (state_'s, or narrower)
   bool have_state_ = false;
-  int max_pieces_ = 8;
+  int max_pieces_ = 1;
   bool afresh_ = true;
   bool split_update(const std::vector<Interval>& box, const std::vector<Interval>& input, double t0,
                     double t1, const std::vector<Interval>& readings,

@@ -171,9 +171,10 @@ TEST(Observer, ReportsReadingsThatContradictThePrediction) {
 }
 
 // A period the whole box cannot be predicted over (speeds within +-40 rad/s, a box of 30 % of the
-// paper's widths) is predicted from pieces of the box (4 here), and the update is the hull of the
-// pieces that agree with the readings: every sampled plant, its parameters and start drawn in
-// the boxes, ends inside it. Without pieces the same update fails.
+// paper's widths) is predicted from pieces of the box (4 here, set_max_pieces(8); the default is
+// 1, no split), and the update is the hull of the pieces that agree with the readings: every
+// sampled plant, its parameters and start drawn in the boxes, ends inside it. Without pieces the
+// same update fails.
 TEST(Observer, APeriodTheWholeBoxCannotPredictIsPredictedFromPieces) {
   FurutaPendulum model;
   std::vector<Interval> p;
@@ -212,6 +213,7 @@ TEST(Observer, APeriodTheWholeBoxCannotPredictIsPredictedFromPieces) {
       readings.push_back(Interval(y1[i] - off, y1[i] + 0.002 - off));
     }
     GuaranteedObserver obs(model, p, {0, 2});
+    obs.set_max_pieces(8);
     const ObserverUpdate up = obs.update(box, {Interval(0.0)}, 0.0, t1, readings);
     ASSERT_EQ(up.status, ObserverStatus::kOk) << k;
     pieces = std::max(pieces, up.pieces);
