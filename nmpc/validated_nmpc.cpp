@@ -354,7 +354,7 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
       throw std::invalid_argument("expected a bounded, non-empty state box");
   }
   NmpcStepSummary out;
-  out.covered_until = out.covered_from = t;
+  out.covered_until = t;
   Worker& w0 = im.workers[0];
   const SetState start = w0.integrator->initial(state_box, problem_.params, t);
 
@@ -614,7 +614,6 @@ NmpcStepSummary ValidatedNmpc::step(const std::vector<Interval>& state_box, doub
           out.applied.push_back(std::clamp(v, iv[l].lo(), iv[l].hi()));
         }
         out.covered = true;
-        out.covered_from = pf.t;
         out.covered_until = pf.t + static_cast<double>(np) * tc;
         for (const auto& st : pf.tube.steps) {
           if (st.t_hi > t) out.tube.steps.push_back(st);

@@ -155,8 +155,7 @@ struct NmpcStepSummary {
   /// given that the state box of the proof's step held the plant's state and the model holds
   /// the plant. Otherwise covered_until is t: no proof covers what follows.
   bool covered = false;
-  double covered_until = 0.0;
-  double covered_from = 0.0;  ///< the time of the covering proof's step (t when proved)
+  double covered_until = 0.0;  ///< the covering proof's step time plus Np Tc
 
   int simulations = 0;  ///< one-period validated simulations
   int backtracks = 0;   ///< stages abandoned for an earlier stage's next candidate

@@ -146,11 +146,11 @@ std::vector<unsigned char> render_png(const Figure& f) {
       rotated.copyTo(img(cv::Rect(5, ry, rotated.cols, rotated.rows)));
   }
   // Legend, right-aligned to its widest entry.
-  int ly = top + 18;
-  int widest = 0;
+  int widest = 0, entries = 0;
   auto measure = [&](const std::string& text) {
     int b = 0;
     widest = std::max(widest, cv::getTextSize(text, font, 0.45, 1, &b).width);
+    entries += !text.empty();
   };
   for (const auto& b : f.bands) measure(b.label);
   for (const auto& b : f.boxes) measure(b.label);
@@ -158,10 +158,6 @@ std::vector<unsigned char> render_png(const Figure& f) {
   // The legend goes in the corner of the plot area where it hides the least of the content
   // (pixels darker than the light bands and the grid), on a white backing; the upper right wins
   // ties.
-  int entries = 0;
-  for (const auto& b : f.bands) entries += !b.label.empty();
-  for (const auto& b : f.boxes) entries += !b.label.empty();
-  for (const auto& s : f.series) entries += !s.label.empty();
   const int lw = std::min(widest + 45, pw - 10), lh = std::min(20 * entries + 6, ph - 10);
   int lx0 = left + pw - lw - 5, ly0 = top + 5;
   if (entries > 0 && lw > 0 && lh > 0) {
@@ -184,7 +180,7 @@ std::vector<unsigned char> render_png(const Figure& f) {
     cv::Mat white(back.size(), back.type(), cv::Scalar(255, 255, 255));
     cv::addWeighted(white, 0.8, back, 0.2, 0.0, back);
   }
-  ly = ly0 + 13;
+  int ly = ly0 + 13;
   auto legend = [&](const std::string& text, Color c, bool patch) {
     if (text.empty()) return;
     const int lx = lx0 + 5;
