@@ -1,5 +1,6 @@
 #include "identify/coverage.h"
 
+#include "model/expression.h"
 #include "model/observer.h"
 #include "model/storage_function.h"
 
@@ -123,17 +124,85 @@ std::size_t cut_component(const Piece& piece, const std::vector<Interval>& whole
   return best > 1e-9 ? j : whole.size();
 }
 
+/// The component to cut for a piece whose tube did not get past its first sample, so that no
+/// share says where its width is. A tube cannot start where the model's right-hand side is
+/// unbounded over the piece: a division whose denominator holds 0 (a mass matrix that may be
+/// singular). So the cut is the one whose halves leave the fewest such divisions, and then the
+/// least of them on the far side of 0 (sum over the halves of min(-lo, hi) / width of each
+/// denominator holding 0: how far a half is from excluding it), then the narrowest derivatives
+/// (widths relative to the whole piece's); the model's graph evaluated in interval arithmetic
+/// at the window's first input. whole.size() if the piece is a point.
+std::size_t cut_where_tube_cannot_start(const OdeModel& model, const Piece& piece, std::size_t np,
+                                        const std::vector<Interval>& input) {
+  const ExprGraph& g = model.graph();
+  const std::size_t nx = piece.box.size() - np;
+  std::vector<Interval> values;
+  struct Key {
+    int straddling = 0;
+    double beyond = 0.0;
+    double widths = 0.0;
+    bool operator<(const Key& o) const {
+      if (straddling != o.straddling) return straddling < o.straddling;
+      if (beyond != o.beyond) return beyond < o.beyond;
+      return widths < o.widths;
+    }
+  };
+  std::vector<double> ref(nx, 0.0);
+  auto evaluate = [&](const std::vector<Interval>& box) {
+    g.evaluate(box.data() + np, input.data(), box.data(), values);
+    Key key;
+    for (const ExprNode& node : g.nodes()) {
+      if (node.op != ExprOp::kDiv) continue;
+      const Interval& d = values[static_cast<std::size_t>(node.b)];
+      if (d.is_empty() || !d.contains(0.0)) continue;
+      ++key.straddling;
+      const double w = d.width();
+      if (std::isfinite(w) && w > 0.0)
+        key.beyond += std::min(-d.lo(), d.hi()) / w;
+      else
+        key.beyond += 0.5;
+    }
+    for (std::size_t i = 0; i < nx && i < g.outputs().size(); ++i) {
+      const double w = values[static_cast<std::size_t>(g.outputs()[i])].width();
+      if (std::isfinite(w) && ref[i] > 0.0 && std::isfinite(ref[i])) key.widths += w / ref[i];
+    }
+    return key;
+  };
+  evaluate(piece.box);
+  for (std::size_t i = 0; i < nx && i < g.outputs().size(); ++i)
+    ref[i] = values[static_cast<std::size_t>(g.outputs()[i])].width();
+  std::size_t best = piece.box.size();
+  Key best_key;
+  std::vector<Interval> half(piece.box);
+  for (std::size_t k = 0; k < piece.box.size(); ++k) {
+    if (!(piece.box[k].width() > 0.0)) continue;
+    const auto [lo, hi] = piece.box[k].bisect();
+    half[k] = lo;
+    const Key a = evaluate(half);
+    half[k] = hi;
+    const Key b = evaluate(half);
+    half[k] = piece.box[k];
+    const Key key{a.straddling + b.straddling, a.beyond + b.beyond, a.widths + b.widths};
+    if (best == piece.box.size() || key < best_key) best = k, best_key = key;
+  }
+  return best;
+}
+
 /// Contracts a piece's parameters to the certified hull of their part of the identified set (no
 /// set: unchanged). False when the set's rows prove the piece holds none of its parameters.
-bool contract(const PolytopeHull* set, std::size_t np, Piece& piece) {
+/// With `warm`, the programs start from the bases the piece's parent ended with, and the piece
+/// keeps its own for its halves (a few pivots instead of a cold start).
+bool contract(const PolytopeHull* set, std::size_t np, Piece& piece, bool warm) {
   if (set == nullptr) return true;
   const ParamBox p(piece.box.begin(), piece.box.begin() + static_cast<long>(np));
-  const ParamBox c = set->hull(p);
+  auto bases = warm ? std::make_shared<PolytopeHull::Bases>() : nullptr;
+  const ParamBox c = set->hull(p, nullptr, warm ? piece.bases.get() : nullptr, bases.get());
   if (c.size() != np || c[0].is_empty()) return false;
   for (std::size_t j = 0; j < np; ++j) {
     piece.box[j] = intersect(piece.box[j], c[j]);
     if (piece.box[j].is_empty()) return false;
   }
+  piece.bases = std::move(bases);
   return true;
 }
 
@@ -142,7 +211,10 @@ bool contract(const PolytopeHull* set, std::size_t np, Piece& piece) {
 /// every piece reaches `last`, there are `max_pieces`, or `max_seconds` have passed since
 /// `start`. Each round cuts the pieces that stopped first (as many as there are workers for
 /// their halves) and runs the halves in parallel. `round` (may be empty) gets the pieces and the
-/// sample the shortest has reached after each round.
+/// sample the shortest has reached after each round. `warm_lp` (may be null): the bases of the
+/// whole box's contraction; each half's contraction then starts from its parent's programs'
+/// bases (horizon mode; paper mode's checkpoints do not keep them, and a resumed paving must cut
+/// as one run would).
 /// `resume` (may be null): start from these pieces, already run (checked by the caller);
 /// `checkpoint` (may be empty) gets the pieces after each round and when the paving ends.
 template <class Integrators>
@@ -150,11 +222,13 @@ std::vector<Piece> pave(
     Integrators& integrators, const OeSeries& s, std::size_t np, int state, int first, int last,
     const std::vector<Interval>& whole, int max_pieces, bool cut_by_share, const PolytopeHull* set,
     std::chrono::steady_clock::time_point start, double max_seconds,
+    const std::shared_ptr<const PolytopeHull::Bases>& warm_lp,
     const std::function<void(int, int)>& round = {}, const std::vector<Piece>* resume = nullptr,
     const std::function<void(const std::vector<Piece>&, bool)>& checkpoint = {}) {
   std::vector<Piece> pieces(1);
   pieces[0].box = whole;
   pieces[0].reached = first;
+  pieces[0].bases = warm_lp;
   pieces[0].tube.assign(static_cast<std::size_t>(last - first + 1), Interval::empty());
   std::vector<std::size_t> pending{0};
   if (resume != nullptr) {
@@ -185,7 +259,12 @@ std::vector<Piece> pave(
     if (elapsed >= max_seconds || cuts <= 0) break;
     for (int c = 0; c < cuts; ++c) {
       const std::size_t k = stopped[static_cast<std::size_t>(c)];
-      const std::size_t j = cut_component(pieces[k], whole, np, cut_by_share);
+      // A piece whose tube never left the first sample has no shares to follow.
+      const std::size_t j =
+          cut_by_share && pieces[k].reached == first
+              ? cut_where_tube_cannot_start(integrators.local()->model(), pieces[k], np,
+                                            s.inputs[static_cast<std::size_t>(first)])
+              : cut_component(pieces[k], whole, np, cut_by_share);
       if (j == whole.size()) continue;  // a point: nothing to cut
       auto [lo, hi] = pieces[k].box[j].bisect();
       Piece a = pieces[k];  // both halves start from the parent's tube (see run_piece)
@@ -196,8 +275,8 @@ std::vector<Piece> pave(
       // set's rows disprove holds no parameter of it and is dropped. (The pieces are hulls of
       // parts of a convex set, so both halves of a cut meet it and this does not happen with
       // exact bounds; not both, which would prove the parent empty: keep the parent then.)
-      const bool keep_a = j >= np || contract(set, np, a);
-      const bool keep_b = j >= np || contract(set, np, b);
+      const bool keep_a = j >= np || contract(set, np, a, warm_lp != nullptr);
+      const bool keep_b = j >= np || contract(set, np, b, warm_lp != nullptr);
       if (!keep_a && !keep_b) continue;
       pieces[k] = std::move(keep_a ? a : b);
       pending.push_back(k);
@@ -246,14 +325,16 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
   if (problem.model == nullptr || static_cast<int>(box.size()) != problem.model->n_params())
     throw std::invalid_argument("expected a model and a box of its parameters");
   std::vector<Interval> params = box;
+  std::shared_ptr<const PolytopeHull::Bases> root_bases;  // the whole box's contraction's
   if (o.parameter_set != nullptr) {
     Piece whole;
     whole.box = box;
-    if (!contract(o.parameter_set, box.size(), whole))
+    if (!contract(o.parameter_set, box.size(), whole, true))
       throw std::invalid_argument(
           "the parameter box holds none of its identified set (the set's rows refute every "
           "parameter of it)");
     params = whole.box;
+    root_bases = whole.bases;
   }
   if (o.counted >= static_cast<int>(problem.measured.size()))
     throw std::invalid_argument("expected the counted component among the measured ones");
@@ -390,7 +471,7 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
         box.insert(box.end(), y0.begin(), y0.end());
         pavings[w] =
             pave(integrators, s, np, state, first, last, box, o.horizon_pieces, o.cut_by_share,
-                 o.parameter_set, start, std::numeric_limits<double>::infinity());
+                 o.parameter_set, start, std::numeric_limits<double>::infinity(), root_bases);
         if (o.progress) {
           const std::lock_guard<std::mutex> hold(progress_lock);
           ++at.restarts_done;
@@ -435,7 +516,7 @@ std::vector<CoverageResult> coverage(const OeProblem& problem, const std::vector
       }
       const std::vector<Piece> pieces =
           pave(integrators, s, np, state, first, n - 1, whole, o.max_pieces, o.cut_by_share,
-               o.parameter_set, start, o.max_seconds, round,
+               o.parameter_set, start, o.max_seconds, nullptr, round,
                o.resume != nullptr ? &o.resume->pieces : nullptr, keep);
       r.pieces = static_cast<int>(pieces.size());
       for (const Piece& piece : pieces)

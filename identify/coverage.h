@@ -16,6 +16,7 @@
 // same way where it stops short.
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,10 @@ struct PavingPiece {
   int reached = 0;
   std::vector<Interval> tube;
   std::vector<double> share;
+  /// Horizon mode: the optimal bases of the programs that contracted this piece to its part of
+  /// the identified set, which start its halves' programs (PolytopeHull::hull's warm start; not
+  /// in checkpoints, which paper mode alone writes).
+  std::shared_ptr<const PolytopeHull::Bases> bases;
 };
 struct PavingState {
   std::vector<Interval> whole;

@@ -540,6 +540,83 @@ TEST(Coverage, PiecesOfTheIdentifiedSetReachFurtherThanPiecesOfItsBoxAndHoldItsT
   EXPECT_EQ(escaped, 0);
 }
 
+// A set whose box holds singular mass matrices while none of its parameters do: the truth scaled
+// by lambda in [0.6, 1.4], every parameter's ratio to the truth within 0.005 of the same lambda
+// (the shape of the QUBE's identified set, long along the scale). Over the box the elimination's
+// denominator mu2 + mu1 sin^2 - mu3^2 cos^2 / mu4 holds 0, so no restart's tube can take a step,
+// and at the first sample no share says where the width is (the shares of the initial state's
+// symbols would be cut, for nothing, and only the restarts where cos y3 is near 0 start). The cut
+// then goes where the halves' denominators stop holding 0, and the set's rows contract each half to
+// a part of the set that is regular throughout.
+TEST(Coverage, APieceWhoseTubeCannotStartIsCutWhereItsModelIsSingular) {
+  SyntheticRecording r = ideal_recording("a");
+  keep_first_seconds(r.recording, 2.5);
+  const DerivativeEstimate est = estimate_derivatives(r.recording);
+  const OeProblem problem = pendulum_oe_problem({&r.recording}, {&est}, {0.0, 0.0});
+  const std::vector<double>& t = r.truth.params;
+  const std::size_t np = t.size(), mu4 = 3;
+  const double spread = 0.005;
+  std::vector<LinearConstraint> rows;
+  for (std::size_t j = 0; j < np; ++j) {
+    if (j == mu4) continue;
+    LinearConstraint c;
+    c.a.assign(np, Interval(0.0));
+    c.a[j] = Interval(1.0 / t[j]);
+    c.a[mu4] = Interval(-1.0 / t[mu4]);
+    c.b = Interval(-spread, spread);
+    rows.push_back(c);
+  }
+  std::vector<Interval> box;
+  for (double v : t) box.emplace_back(0.6 * (1.0 - spread) * v, 1.4 * (1.0 + spread) * v);
+  // The premise: the box's corner (mu2, mu4 low, mu3 high) has a singular mass matrix at y3 = 0.
+  ASSERT_LT(box[1].lo() * box[3].lo(), box[2].hi() * box[2].hi());
+  const IdmData data = constraint_data(rows, pendulum_idm_data(false).param_names);
+  const PolytopeHull set(data, {0.0, 0.0});
+  CoverageOptions o;
+  o.horizon = 0.16;
+  o.horizon_pieces = 4;
+  o.parameter_set = &set;
+  const CoverageResult cut = coverage(problem, box, o).front();
+  std::printf(
+      "[coverage] a set regular throughout in a singular box, horizon 0.16 s, 4 pieces: %ld of "
+      "%ld samples reached, %ld covered (%d of %d restarts cut short, %.1f s)\n",
+      cut.n_t, cut.samples, cut.n_q, cut.failed_restarts, cut.restarts, cut.seconds);
+  EXPECT_EQ(cut.n_q, cut.n_t);
+  // Measured: 522 of 522; cutting by the shares at the first sample (the initial state's
+  // components), 282: the restarts where the pendulum is near the horizontal, cos y3 ~ 0.
+  EXPECT_GT(cut.n_t, cut.samples * 9 / 10);
+
+  // Parameters of the set (lambda at random, each within the spread) from random states of each
+  // restart's box, under the input's centre: every state in the tube.
+  const OeSeries& s = problem.series.front();
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int checked = 0, escaped = 0;
+  for (std::size_t first = 0; first + 1 < s.t.size();) {
+    std::size_t last = first + 1;
+    while (last + 1 < s.t.size() && s.t[last + 1] - s.t[first] <= o.horizon + 1e-12) ++last;
+    for (int k = 0; k < 40; ++k) {
+      const double lambda = k == 0 ? 0.6 : k == 1 ? 1.4 : 0.6 + 0.8 * u01(rng);
+      std::vector<double> p;
+      for (std::size_t j = 0; j < np; ++j)
+        p.push_back(t[j] * (lambda + (j == mu4 ? 0.0 : 0.9 * spread * (2.0 * u01(rng) - 1.0))));
+      ASSERT_TRUE(satisfies(rows, p));
+      std::vector<double> y;
+      for (const Interval& x : s.states[first]) y.push_back(x.lo() + u01(rng) * x.width());
+      for (std::size_t i = first + 1; i <= last && !cut.tube[i].is_empty(); ++i) {
+        y = step_to_sample(problem, s, i, y, p);
+        ++checked;
+        escaped += cut.tube[i].contains(y[2]) ? 0 : 1;
+      }
+    }
+    first = last;
+  }
+  std::printf("[coverage] %d sampled states checked against the horizon tubes, %d outside\n",
+              checked, escaped);
+  EXPECT_GT(checked, 10000);
+  EXPECT_EQ(escaped, 0);
+}
+
 // Past where the paper's box's one tube stops, the energy's level set carries it over the driven
 // scenario (c) (0.05 N*m from -90 deg): the samples it bounds are counted apart, every sampled
 // trajectory of the box lies in the joint enclosure up to where the level set stops bounding
