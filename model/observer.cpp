@@ -1,8 +1,11 @@
 #include "model/observer.h"
 
+#include "model/expression.h"
+
 #include <Eigen/Dense>
 #include <chrono>
 #include <stdexcept>
+#include <utility>
 
 namespace vnmpc {
 
@@ -13,6 +16,56 @@ std::vector<Interval> hull_of(const std::vector<Interval>& a, const std::vector<
   return out;
 }
 }  // namespace
+
+std::vector<std::pair<int, int>> measured_rates(const OdeModel& model,
+                                                const std::vector<int>& measured) {
+  std::vector<std::pair<int, int>> out;
+  const ExprGraph& g = model.graph();
+  for (int i : measured) {
+    if (i < 0 || static_cast<std::size_t>(i) >= g.outputs().size()) continue;
+    const int id = g.outputs()[static_cast<std::size_t>(i)];
+    if (id < 0) continue;
+    const ExprNode& node = g.nodes()[static_cast<std::size_t>(id)];
+    if (node.op == ExprOp::kState && node.index != i) out.emplace_back(i, node.index);
+  }
+  return out;
+}
+
+bool bound_rates_by_differences(const OdeModel& model, const std::vector<Interval>& params,
+                                const std::vector<std::pair<int, int>>& rates,
+                                const std::vector<Interval>& before,
+                                const std::vector<Interval>& input,
+                                const std::vector<double>* variation, double t0, double t1,
+                                const Tube& tube, std::vector<Interval>& box) {
+  if (rates.empty() || tube.steps.empty() || !(t1 > t0)) return true;
+  // The tube must cover [t0, t1] step after step (it does when the prediction reached t1).
+  if (tube.steps.front().t_lo != t0 || tube.steps.back().t_hi != t1) return true;
+  for (std::size_t k = 1; k < tube.steps.size(); ++k)
+    if (tube.steps[k].t_lo != tube.steps[k - 1].t_hi) return true;
+  std::vector<Interval> u(input);
+  if (variation != nullptr)
+    for (std::size_t k = 0; k < u.size() && k < variation->size(); ++k)
+      u[k] = u[k] + Interval(-(*variation)[k], (*variation)[k]);
+  const std::size_t n = box.size();
+  std::vector<Interval> integral(n, Interval(0.0)), dy(n);
+  const Interval from(t0);
+  for (const TubeStep& step : tube.steps) {
+    model.rhs(step.all.data(), u.data(), params.data(), dy.data());
+    // int over the step of (s - t0) ds, outward.
+    const Interval a = Interval(step.t_lo) - from, b = Interval(step.t_hi) - from;
+    const Interval weight = (sqr(b) - sqr(a)) * Interval(0.5);
+    for (const auto& [i, j] : rates)
+      integral[static_cast<std::size_t>(j)] += dy[static_cast<std::size_t>(j)] * weight;
+  }
+  const Interval period = Interval(t1) - from;
+  for (const auto& [i, j] : rates) {
+    const auto si = static_cast<std::size_t>(i), sj = static_cast<std::size_t>(j);
+    const Interval rate = (box[si] - before[si] + integral[sj]) / period;
+    box[sj] = intersect(box[sj], rate);
+    if (box[sj].is_empty()) return false;
+  }
+  return true;
+}
 
 std::string to_string(ObserverStatus status) {
   switch (status) {
@@ -41,6 +94,7 @@ GuaranteedObserver::GuaranteedObserver(const OdeModel& model, std::vector<Interv
                                   std::to_string(model.n_states() - 1) + ", got " +
                                   std::to_string(j));
   }
+  rates_ = measured_rates(model, measured_);
 }
 
 ObserverUpdate GuaranteedObserver::initialise(const std::vector<Interval>& prior,
@@ -224,6 +278,11 @@ ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
         empty |= out.box[i].is_empty();
       }
     }
+    // And each speed from its angle's difference over the period, through every tube that
+    // reached t1 (each holds the true trajectory).
+    for (std::size_t k = 0; k < good.size() && !empty && rates_enabled_; ++k)
+      empty = !bound_rates_by_differences(model_, params_, rates_, box, input, variation, t0, t1,
+                                          good[k]->tube, out.box);
     if (empty) {
       // Two enclosures of the true state with nothing in common: refuted.
       refute(*good.back());

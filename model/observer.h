@@ -22,6 +22,7 @@
 // measured components and the prediction for the others: a box that is no longer proved.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "model/validated_integrator.h"
@@ -73,6 +74,9 @@ class GuaranteedObserver {
   /// Whether a step that carries the last corrected set also predicts afresh from the box and
   /// intersects the two (default true; false: the carried set alone, as before 2026-12-24).
   void set_predict_afresh(bool on) { afresh_ = on; }
+  /// Whether each update also bounds the speeds by their angles' differences over the period
+  /// (bound_rates_by_differences; default true).
+  void set_rate_differences(bool on) { rates_enabled_ = on; }
   int max_pieces() const { return max_pieces_; }
 
   /// The observer's integrator settings: `o` without product symbols. The corrected set, with
@@ -87,16 +91,38 @@ class GuaranteedObserver {
   const OdeModel& model_;
   std::vector<Interval> params_;
   std::vector<int> measured_;
+  std::vector<std::pair<int, int>> rates_;  // measured_rates(model_, measured_)
   ValidatedIntegrator integrator_;
   SetState state_;
   std::vector<Interval> last_box_;  // the box the last update returned (state_'s, or narrower)
   bool have_state_ = false;
   int max_pieces_ = 1;
   bool afresh_ = true;
+  bool rates_enabled_ = true;
   bool split_update(const std::vector<Interval>& box, const std::vector<Interval>& input, double t0,
                     double t1, const std::vector<Interval>& readings,
                     const std::vector<double>* variation, ObserverUpdate& out);
 };
+
+/// The measured states whose rate is a state of its own in the model's graph (dy_i = y_j, as an
+/// angle and its speed): the pairs (i, j), in the order of `measured`.
+std::vector<std::pair<int, int>> measured_rates(const OdeModel& model,
+                                                const std::vector<int>& measured);
+
+/// The second correction (exposed for tests): for each pair (i, j) of `rates`, the rate at t1 from
+/// the difference of the measured state over the period, y_j(t1) = (y_i(t1) - y_i(t0) +
+/// int_{t0}^{t1} (s - t0) dy_j(s) ds) / (t1 - t0), with dy_j bounded by the model on each step
+/// box of `tube` (a validated tube of the period, from t0 to t1) under `input` (widened by
+/// `variation`). `before` holds y_i(t0), `box` y_i(t1); box[j] is intersected with the result.
+/// Exact for any trajectory in the tube, so it holds whenever the prediction does; it bounds a
+/// speed by two readings a period apart when the prediction has lost it (a wide parameter box).
+/// Returns false if an intersection is empty; a tube that does not cover [t0, t1] changes nothing.
+bool bound_rates_by_differences(const OdeModel& model, const std::vector<Interval>& params,
+                                const std::vector<std::pair<int, int>>& rates,
+                                const std::vector<Interval>& before,
+                                const std::vector<Interval>& input,
+                                const std::vector<double>* variation, double t0, double t1,
+                                const Tube& tube, std::vector<Interval>& box);
 
 /// The contraction step alone (exposed for tests): intersects `state` (a set at one time) with
 /// readings[j] on component measured[j] through its affine form: its symbols, remainder and box

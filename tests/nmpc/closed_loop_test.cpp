@@ -327,6 +327,8 @@ TEST(ClosedLoop, TheObserversFreshPredictionKeepsAFivePercentBoxProving) {
     ValidatedNmpc controller(problem, NmpcOptions{});
     GuaranteedObserver observer(model(), p, {0, 2}, NmpcOptions{}.integrator);
     observer.set_predict_afresh(afresh);
+    // The carried set alone as before both corrections: the speeds' differences alone prove 11.
+    observer.set_rate_differences(afresh);
     ClosedLoopOptions c;
     c.t_end = 1.0;
     c.y0_box = hanging();

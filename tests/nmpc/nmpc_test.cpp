@@ -229,6 +229,69 @@ TEST(Observer, APeriodTheWholeBoxCannotPredictIsPredictedFromPieces) {
             << " sampled plants inside, up to " << pieces << " pieces\n";
 }
 
+// The speeds from their angles' differences (bound_rates_by_differences): plants drawn in a box
+// of 40 % of the paper's widths, driven by a torque switching between +-0.6 N m every 3 periods
+// for 0.64 s from rest and read through 8192-count encoders. The observer's box holds every
+// plant's state at every period, and the bound keeps the speeds narrow where the prediction
+// alone lets them grow (the ratio is measured below). A sign slip in the bound's integral, or
+// the rate taken at t0 instead of t1, puts plants outside.
+TEST(Observer, TheSpeedsFromTheirAnglesDifferencesHoldEveryPlantAndStayNarrow) {
+  FurutaPendulum model;
+  EXPECT_EQ(measured_rates(model, {0, 2}), (std::vector<std::pair<int, int>>{{0, 1}, {2, 3}}));
+  std::vector<Interval> p;
+  for (const auto& x : paper_parameters().values) {
+    const double c = x.mid(), r = 0.2 * x.width();
+    p.push_back(Interval(c - r, c + r));
+  }
+  const double tc = 0.016, count = 2.0 * M_PI / 8192.0;
+  const int periods = 40;
+  auto reading = [&](double y) {
+    const double k = std::floor(y / count);
+    return Interval(k * count, (k + 1.0) * count);
+  };
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double widest[2] = {0.0, 0.0};
+  int checked = 0, outside = 0, failed = 0, observed[2] = {0, 0};
+  for (int plant = 0; plant < 6; ++plant) {
+    std::vector<double> pv;
+    for (const auto& x : p) pv.push_back(plant == 0 ? x.lo() : x.lo() + unit(rng) * x.width());
+    for (int with = 0; with < 2; ++with) {
+      GuaranteedObserver obs(model, p, {0, 2});
+      obs.set_rate_differences(with == 1);
+      std::vector<double> y{0.0, 0.0, 0.0, 0.0};
+      std::vector<Interval> box{Interval(0.0), Interval(0.0), Interval(0.0), Interval(0.0)};
+      for (int k = 0; k < periods; ++k) {
+        const double tau[1] = {(k / 3) % 2 == 0 ? 0.6 : -0.6};
+        y = integrate_point([&](const double* x, double* dy) { model.rhs(x, tau, pv.data(), dy); },
+                            y, {k * tc, (k + 1) * tc}, {}, "the plant")
+                .back();
+        const ObserverUpdate up = obs.update(box, {Interval(tau[0])}, k * tc, (k + 1) * tc,
+                                             {reading(y[0]), reading(y[2])});
+        if (up.status != ObserverStatus::kOk) {
+          ASSERT_EQ(with, 0) << plant << " " << k << " " << to_string(up.status);
+          ++failed;  // the prediction alone lost the speeds
+          break;
+        }
+        ++observed[with];
+        box = up.box;
+        for (int i = 0; i < 4; ++i) {
+          ++checked;
+          outside += box[i].contains(y[i]) ? 0 : 1;
+        }
+        widest[with] = std::max({widest[with], box[1].width(), box[3].width()});
+      }
+    }
+  }
+  std::cout << "[soundness] speeds from angle differences: " << checked << " plant states, "
+            << outside << " outside; " << observed[1] << " periods observed, widest speed box "
+            << widest[1] << " rad/s; without: " << observed[0] << " periods (" << failed
+            << " runs lost), widest " << widest[0] << "\n";
+  EXPECT_EQ(outside, 0);
+  EXPECT_EQ(observed[1], 6 * periods);
+  EXPECT_LT(widest[1], widest[0] / 2.0);
+}
+
 TEST(Baseline, SwingsThePointModelUpInItsPrediction) {
   FurutaPendulum model;
   const NmpcProblem p = pendulum_problem(model, paper_parameters().midpoint().values);
