@@ -46,7 +46,8 @@ struct Run {
 ClosedLoopResult run_model(const OdeModel& m, const std::vector<Interval>& params,
                            const std::vector<Interval>& input_limits, double tolerance,
                            const std::vector<double>& plant, const std::vector<Interval>& y0_box,
-                           const std::vector<double>& y0, double t_end, NmpcOptions o = {}) {
+                           const std::vector<double>& y0, double t_end, NmpcOptions o = {},
+                           bool rate_differences = true, double counts = 8192) {
   NmpcProblem problem =
       make_nmpc_problem(m, params, FurutaPendulumDynamics::state_limits(), input_limits,
                         FurutaPendulumDynamics::upright_reference());
@@ -55,11 +56,12 @@ ClosedLoopResult run_model(const OdeModel& m, const std::vector<Interval>& param
   problem.terminal_weights = lqr_terminal_weights(problem, {0.0});
   ValidatedNmpc controller(problem, o);
   GuaranteedObserver observer(m, params, {0, 2}, o.integrator);
+  observer.set_rate_differences(rate_differences);
   ClosedLoopOptions c;
   c.t_end = t_end;
   c.y0_box = y0_box;
   c.y0 = y0;
-  const double step = 2 * M_PI / 8192;
+  const double step = 2 * M_PI / counts;
   c.encoders.measured = {0, 2};
   c.encoders.step = {step, step};
   return run_closed_loop(controller, observer, model_plant(m, plant), c);
@@ -202,6 +204,52 @@ TEST(ClosedLoop, TheVoltageDrivenQubePointSwingsUpWithEveryStepProved) {
   std::cout << "[figure] QUBE point, voltage-driven, 10 V: reached " << s.reached_reference_at
             << " s, " << s.proved_steps << " of " << s.steps << " proved, median step "
             << s.median_step_seconds * 1e3 << " ms\n";
+}
+
+// A box of +-4 % about that point, the plant inside it, read through the QUBE's 2048-count
+// encoders: the observer's prediction alone loses
+// the speeds within a tenth of a second (+-30 rad/s and more), and no step is proved. With each
+// speed also bounded by its angle's difference over the period (bound_rates_by_differences) they
+// stay within a few rad/s, and most steps are proved.
+TEST(ClosedLoop, AFourPercentQubeVoltageBoxProvesOnceTheSpeedsComeFromTheAnglesDifferences) {
+  const std::unique_ptr<OdeModel> volts =
+      furuta_pendulum_voltage_model(0.042, 0.042, 8.4, true, false);
+  const std::vector<double> p{8.18e-5, 2.77e-4, 1.28e-4, 1.23e-4,
+                              1.49e-2, 1.55e-4, 1.03e-5, 1.71e-3};
+  std::vector<Interval> box;
+  for (const double v : p) box.push_back(Interval(0.96 * v, 1.04 * v));
+  // The plant `vnmpc control --plant-seed 1` drew in the box about the full-digit point. (The
+  // prediction alone loses the speeds for some plants and not for others: one at +2.5 % and -2 %
+  // in alternate parameters proves 42 of 63 either way.)
+  const std::vector<double> plant{
+      7.936208088027152e-05, 0.00026852527094558865, 0.00012750713921813866, 0.00011839636889434668,
+      0.014683160016642972,  0.00015969570099653231, 1.024618160619597e-05,  0.0016499459696963656};
+  for (std::size_t j = 0; j < p.size(); ++j) ASSERT_TRUE(box[j].contains(plant[j])) << j;
+  const std::vector<Interval> limits{Interval(-10.0, 10.0)};
+  NmpcOptions o;
+  o.max_simulations = 30;  // what the real-time budget allows here (8-10 at 0.8 Tc on this machine)
+  int proved[2] = {0, 0};
+  for (int with = 1; with >= 0; --with) {
+    const ClosedLoopResult r = run_model(*volts, box, limits, 20.0 / 64.0, plant, hanging(),
+                                         {0, 0, 0, 0}, 1.0, o, with == 1, 2048);
+    const ClosedLoopSummary& s = r.summary;
+    EXPECT_TRUE(s.constraints_held) << with;
+    EXPECT_EQ(s.prediction_escapes + s.plan_escapes + s.box_escapes, 0) << with;
+    EXPECT_FALSE(s.model_refuted) << with;
+    proved[with] = s.proved_steps;
+    if (with == 1) {
+      double widest = 0.0;
+      for (const auto& st : r.steps)
+        widest = std::max({widest, st.box[1].width(), st.box[3].width()});
+      std::cout << "[figure] QUBE +-4 % voltage box: widest observer speed box " << widest
+                << " rad/s\n";
+      EXPECT_LT(widest, 10.0);
+    }
+  }
+  std::cout << "[figure] QUBE +-4 % voltage box, 1 s from rest: " << proved[1]
+            << " of 63 steps proved, " << proved[0] << " with the prediction alone\n";
+  EXPECT_GE(proved[1], 30);
+  EXPECT_LT(proved[0], 5);
 }
 
 /// The tail fallback's claims, checked on a finished loop: each step an earlier proof covers
