@@ -34,18 +34,16 @@ std::vector<std::pair<int, int>> measured_rates(const OdeModel& model,
 bool bound_rates_by_differences(const OdeModel& model, const std::vector<Interval>& params,
                                 const std::vector<std::pair<int, int>>& rates,
                                 const std::vector<Interval>& before,
-                                const std::vector<Interval>& input,
-                                const std::vector<double>* variation, double t0, double t1,
+                                const std::vector<Interval>& input, double t0, double t1,
                                 const Tube& tube, std::vector<Interval>& box) {
   if (rates.empty() || tube.steps.empty() || !(t1 > t0)) return true;
   // The tube must cover [t0, t1] step after step (it does when the prediction reached t1).
   if (tube.steps.front().t_lo != t0 || tube.steps.back().t_hi != t1) return true;
   for (std::size_t k = 1; k < tube.steps.size(); ++k)
     if (tube.steps[k].t_lo != tube.steps[k - 1].t_hi) return true;
-  std::vector<Interval> u(input);
-  if (variation != nullptr)
-    for (std::size_t k = 0; k < u.size() && k < variation->size(); ++k)
-      u[k] = u[k] + Interval(-(*variation)[k], (*variation)[k]);
+  // An input that varies within the period (ValidatedIntegrator::advance's `variation`) still
+  // lies in `input` at every time, and the tube's step boxes hold the trajectory it drives.
+  const std::vector<Interval>& u = input;
   const std::size_t n = box.size();
   std::vector<Interval> integral(n, Interval(0.0)), dy(n);
   const Interval from(t0);
@@ -281,7 +279,7 @@ ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
     // And each speed from its angle's difference over the period, through every tube that
     // reached t1 (each holds the true trajectory).
     for (std::size_t k = 0; k < good.size() && !empty && rates_enabled_; ++k)
-      empty = !bound_rates_by_differences(model_, params_, rates_, box, input, variation, t0, t1,
+      empty = !bound_rates_by_differences(model_, params_, rates_, box, input, t0, t1,
                                           good[k]->tube, out.box);
     if (empty) {
       // Two enclosures of the true state with nothing in common: refuted.

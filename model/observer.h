@@ -112,16 +112,16 @@ std::vector<std::pair<int, int>> measured_rates(const OdeModel& model,
 /// The second correction (exposed for tests): for each pair (i, j) of `rates`, the rate at t1 from
 /// the difference of the measured state over the period, y_j(t1) = (y_i(t1) - y_i(t0) +
 /// int_{t0}^{t1} (s - t0) dy_j(s) ds) / (t1 - t0), with dy_j bounded by the model on each step
-/// box of `tube` (a validated tube of the period, from t0 to t1) under `input` (widened by
-/// `variation`). `before` holds y_i(t0), `box` y_i(t1); box[j] is intersected with the result.
-/// Exact for any trajectory in the tube, so it holds whenever the prediction does; it bounds a
-/// speed by two readings a period apart when the prediction has lost it (a wide parameter box).
-/// Returns false if an intersection is empty; a tube that does not cover [t0, t1] changes nothing.
+/// box of `tube` (a validated tube of the period, from t0 to t1) under `input` (a varying input
+/// still lies in it at every time). `before` holds y_i(t0), `box` y_i(t1); box[j] is intersected
+/// with the result. Exact for any trajectory in the tube, so it holds whenever the prediction does;
+/// it bounds a speed by two readings a period apart when the prediction has lost it (a wide
+/// parameter box). Returns false if an intersection is empty; a tube that does not cover [t0, t1]
+/// changes nothing.
 bool bound_rates_by_differences(const OdeModel& model, const std::vector<Interval>& params,
                                 const std::vector<std::pair<int, int>>& rates,
                                 const std::vector<Interval>& before,
-                                const std::vector<Interval>& input,
-                                const std::vector<double>* variation, double t0, double t1,
+                                const std::vector<Interval>& input, double t0, double t1,
                                 const Tube& tube, std::vector<Interval>& box);
 
 /// The contraction step alone (exposed for tests): intersects `state` (a set at one time) with
