@@ -499,7 +499,8 @@ Subcommand add_coverage(CLI::App& root) {
   app->add_option_function<std::string>(
          "--cut", [o](const std::string& v) { o->coverage.cut_by_share = v == "share"; },
          "How to cut a piece: along the parameter or initial-state component with the largest "
-         "share of its width where its tube stopped, or the relatively widest (the paper's box "
+         "share of its width where its tube stopped (a tube that cannot take its first step: "
+         "where the model's divisions stop holding 0), or the relatively widest (the paper's box "
          "released at rest in scenario (a), 32 pieces: 0.298 s against 0.224 s)")
       ->check(CLI::IsMember({"share", "widest"}))
       ->default_str("share");
