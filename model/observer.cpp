@@ -43,12 +43,11 @@ bool bound_rates_by_differences(const OdeModel& model, const std::vector<Interva
     if (tube.steps[k].t_lo != tube.steps[k - 1].t_hi) return true;
   // An input that varies within the period (ValidatedIntegrator::advance's `variation`) still
   // lies in `input` at every time, and the tube's step boxes hold the trajectory it drives.
-  const std::vector<Interval>& u = input;
   const std::size_t n = box.size();
   std::vector<Interval> integral(n, Interval(0.0)), dy(n);
   const Interval from(t0);
   for (const TubeStep& step : tube.steps) {
-    model.rhs(step.all.data(), u.data(), params.data(), dy.data());
+    model.rhs(step.all.data(), input.data(), params.data(), dy.data());
     // int over the step of (s - t0) ds, outward.
     const Interval a = Interval(step.t_lo) - from, b = Interval(step.t_hi) - from;
     const Interval weight = (sqr(b) - sqr(a)) * Interval(0.5);
@@ -282,7 +281,8 @@ ObserverUpdate GuaranteedObserver::update(const std::vector<Interval>& box,
       empty = !bound_rates_by_differences(model_, params_, rates_, box, input, t0, t1,
                                           good[k]->tube, out.box);
     if (empty) {
-      // Two enclosures of the true state with nothing in common: refuted.
+      // Enclosures of the true state with nothing in common (the two predictions, or one and
+      // the speeds' bound): refuted.
       refute(*good.back());
     } else {
       // Carry the set whose box is narrower, relative to the two (sum of width shares).

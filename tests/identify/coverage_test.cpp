@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -90,6 +91,33 @@ void check_from_rest(const OeProblem& problem, const std::vector<double>& p, dou
     y = step_to_sample(problem, s, i, y, p);
     ++checked;
     escaped += tube[i].contains(y[2]) ? 0 : 1;
+  }
+}
+
+// Every restart's window of horizon `horizon`, as coverage() cuts them: `draws` point trajectories
+// per window, parameters from `draw(k)` and the start at random in the restart's state box,
+// carried sample by sample under the input's centre while `tube` has a box; counts the states
+// and those whose y3 is outside `tube`.
+void check_horizon_tubes(const OeProblem& problem, double horizon,
+                         const std::vector<Interval>& tube, int draws,
+                         const std::function<std::vector<double>(int)>& draw, std::mt19937& rng,
+                         int& checked, int& escaped) {
+  const OeSeries& s = problem.series.front();
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (std::size_t first = 0; first + 1 < s.t.size();) {
+    std::size_t last = first + 1;
+    while (last + 1 < s.t.size() && s.t[last + 1] - s.t[first] <= horizon + 1e-12) ++last;
+    for (int k = 0; k < draws; ++k) {
+      const std::vector<double> p = draw(k);
+      std::vector<double> y;
+      for (const Interval& x : s.states[first]) y.push_back(x.lo() + u01(rng) * x.width());
+      for (std::size_t i = first + 1; i <= last && !tube[i].is_empty(); ++i) {
+        y = step_to_sample(problem, s, i, y, p);
+        ++checked;
+        escaped += tube[i].contains(y[2]) ? 0 : 1;
+      }
+    }
+    first = last;
   }
 }
 
@@ -293,25 +321,11 @@ TEST(Coverage, HorizonPiecesReachFurtherAndHoldEverySampledTrajectory) {
 
   // Every restart's window, as coverage() cuts them; trajectories from random points of the
   // parameter box (its corners first) and of the restart's state box, under the input's centre.
-  const OeSeries& s = problem.series.front();
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
   int checked = 0, escaped = 0;
-  for (std::size_t first = 0; first + 1 < s.t.size();) {
-    std::size_t last = first + 1;
-    while (last + 1 < s.t.size() && s.t[last + 1] - s.t[first] <= o.horizon + 1e-12) ++last;
-    for (int k = 0; k < 160; ++k) {
-      const std::vector<double> p = sample_point(box, k, rng);
-      std::vector<double> y;
-      for (const Interval& x : s.states[first]) y.push_back(x.lo() + u01(rng) * x.width());
-      for (std::size_t i = first + 1; i <= last && !four.tube[i].is_empty(); ++i) {
-        y = step_to_sample(problem, s, i, y, p);
-        ++checked;
-        escaped += four.tube[i].contains(y[2]) ? 0 : 1;
-      }
-    }
-    first = last;
-  }
+  check_horizon_tubes(
+      problem, o.horizon, four.tube, 160, [&](int k) { return sample_point(box, k, rng); }, rng,
+      checked, escaped);
   std::printf("[coverage] %d sampled states checked against the horizon tubes, %d outside\n",
               checked, escaped);
   EXPECT_GT(checked, 15000);
@@ -588,29 +602,21 @@ TEST(Coverage, APieceWhoseTubeCannotStartIsCutWhereItsModelIsSingular) {
 
   // Parameters of the set (lambda at random, each within the spread) from random states of each
   // restart's box, under the input's centre: every state in the tube.
-  const OeSeries& s = problem.series.front();
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  int checked = 0, escaped = 0;
-  for (std::size_t first = 0; first + 1 < s.t.size();) {
-    std::size_t last = first + 1;
-    while (last + 1 < s.t.size() && s.t[last + 1] - s.t[first] <= o.horizon + 1e-12) ++last;
-    for (int k = 0; k < 40; ++k) {
-      const double lambda = k == 0 ? 0.6 : k == 1 ? 1.4 : 0.6 + 0.8 * u01(rng);
-      std::vector<double> p;
-      for (std::size_t j = 0; j < np; ++j)
-        p.push_back(t[j] * (lambda + (j == mu4 ? 0.0 : 0.9 * spread * (2.0 * u01(rng) - 1.0))));
-      ASSERT_TRUE(satisfies(rows, p));
-      std::vector<double> y;
-      for (const Interval& x : s.states[first]) y.push_back(x.lo() + u01(rng) * x.width());
-      for (std::size_t i = first + 1; i <= last && !cut.tube[i].is_empty(); ++i) {
-        y = step_to_sample(problem, s, i, y, p);
-        ++checked;
-        escaped += cut.tube[i].contains(y[2]) ? 0 : 1;
-      }
-    }
-    first = last;
-  }
+  int checked = 0, escaped = 0, outside_set = 0;
+  check_horizon_tubes(
+      problem, o.horizon, cut.tube, 40,
+      [&](int k) {
+        const double lambda = k == 0 ? 0.6 : k == 1 ? 1.4 : 0.6 + 0.8 * u01(rng);
+        std::vector<double> p;
+        for (std::size_t j = 0; j < np; ++j)
+          p.push_back(t[j] * (lambda + (j == mu4 ? 0.0 : 0.9 * spread * (2.0 * u01(rng) - 1.0))));
+        outside_set += satisfies(rows, p) ? 0 : 1;
+        return p;
+      },
+      rng, checked, escaped);
+  EXPECT_EQ(outside_set, 0);
   std::printf("[coverage] %d sampled states checked against the horizon tubes, %d outside\n",
               checked, escaped);
   EXPECT_GT(checked, 10000);
